@@ -5,7 +5,7 @@ BUILD_DIR ?= build
 JOBS ?= $(shell nproc)
 CMAKE_FLAGS ?=
 
-.PHONY: all deps configure build demo test clean
+.PHONY: all deps configure build demo smoke test clean
 
 all: build
 
@@ -18,7 +18,11 @@ configure: deps
 build: configure
 	@cmake --build $(BUILD_DIR) -j$(JOBS)
 
+# One full simulated insertion over DDS (13 processes); prints the phases and the targeting error.
 demo: build
+	./$(BUILD_DIR)/bin/nsteer launch launch_configs/sim_gelatin.yaml
+
+smoke: build
 	./$(BUILD_DIR)/bin/nsteer launch launch_configs/smoke.yaml --duration 10
 
 test: build

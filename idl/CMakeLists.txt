@@ -22,7 +22,9 @@ add_custom_command(
   OUTPUT ${gen_sources} ${gen_outputs}
   COMMAND ${CMAKE_COMMAND} -E make_directory ${gen_dir}
   COMMAND ${FASTDDSGEN} -replace -cs -typeobject -d ${gen_dir} -I ${CMAKE_CURRENT_SOURCE_DIR} ${idl_files}
-  DEPENDS ${idl_files}
+  COMMAND ${CMAKE_COMMAND} -DGEN_DIR=${gen_dir} "-DMODULES=${NSTEER_IDL_MODULES}"
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/strip_type_registration.cmake
+  DEPENDS ${idl_files} ${CMAKE_CURRENT_SOURCE_DIR}/strip_type_registration.cmake
   COMMENT "fastddsgen: generating the nsteer message set"
   VERBATIM)
 

@@ -30,7 +30,8 @@ std::string component_usage(const std::string& program) {
   std::string out = "usage: " + program + " --launch FILE --process NAME [--domain N]\n\n" +
                     "Runs the nodes of process NAME of launch file FILE on one DDS participant until\n" +
                     "SIGINT or SIGTERM. --domain overrides the file's DDS domain (0..232).\n" +
-                    "Exit codes: 0 clean stop, 1 run-time failure, 2 bad usage or configuration.\n\n" +
+                    "Exit codes: 0 clean stop, 1 run-time failure, 2 bad usage or configuration, or the code a\n"
+                    "node asked for when it ended the run (insertion_runner: 3 = target not reached).\n\n" +
                     "components:\n";
   const auto& registry = runtime::ComponentRegistry::global();
   for (const auto& name : registry.names()) {
@@ -83,6 +84,7 @@ int run_process(const std::string& launch_file, const std::string& process, std:
                  proc->name.c_str(), proc->host.c_str(), proc->nodes.size(), options.domain,
                  options.participant_profile.c_str());
     executor.run();
+    if (const auto code = executor.requested_exit_code()) return *code;
   } catch (const runtime::ConfigError& e) {
     std::fprintf(stderr, "%s: %s\n", prog, e.what());
     return kExitConfig;

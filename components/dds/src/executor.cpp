@@ -167,6 +167,11 @@ class DdsExecutor::Impl {
       state_set_ = true;
     }
 
+    void request_stop(int exit_code, std::string reason) override {
+      std::fprintf(stderr, "[%s] requests stop (exit code %d): %s\n", info_.name.c_str(), exit_code, reason.c_str());
+      impl_.request_stop(exit_code);
+    }
+
     // The state reported before the node ever set one: starting until run() started it.
     void default_state(runtime::NodeState state) {
       std::lock_guard lock(mutex_);
@@ -453,6 +458,16 @@ class DdsExecutor::Impl {
     wake_.notify_all();
   }
 
+  void request_stop(int exit_code) {
+    int none = -1;
+    requested_exit_.compare_exchange_strong(none, exit_code);
+    stop();
+  }
+  std::optional<int> requested_exit_code() const {
+    const int c = requested_exit_.load();
+    return c < 0 ? std::nullopt : std::optional<int>(c);
+  }
+
   // Runs fn on behalf of ctx: a throwing callback is a fault of its node, never of the
   // executor. Reported at most once a second per node (with the count), so a callback that
   // throws at 125 Hz does not flood system/event.
@@ -591,6 +606,7 @@ class DdsExecutor::Impl {
   std::deque<ReaderEntry*> ready_;
   std::vector<std::shared_ptr<Timer>> timers_;
   std::atomic<bool> stop_{false};
+  std::atomic<int> requested_exit_{-1};
 
   std::mutex nodes_mutex_;
   std::vector<std::unique_ptr<NodeContext>> contexts_;
@@ -629,6 +645,7 @@ runtime::Node& DdsExecutor::add_component(runtime::NodeInfo info, runtime::Param
 void DdsExecutor::run() { impl_->run(); }
 void DdsExecutor::stop() { impl_->stop(); }
 bool DdsExecutor::stop_requested() const { return impl_->stop_requested(); }
+std::optional<int> DdsExecutor::requested_exit_code() const { return impl_->requested_exit_code(); }
 
 int DdsExecutor::matched(const std::string& topic, runtime::Direction direction) const {
   return impl_->matched(topic, direction);

@@ -111,11 +111,13 @@ void NidDriverNode::on_start() {
 
 void NidDriverNode::on_nid_command(const nsteer::control::NidCommand& c) {
   std::string why;
+  // A controller limited to exactly the same speed may land a rounding error above it.
+  constexpr double kTolerance = 1.0 + 1e-9;
   if (!std::isfinite(c.insertion_velocity()) || !std::isfinite(c.roll_velocity())) {
     why = "non-finite velocity";
-  } else if (std::abs(c.insertion_velocity()) > params_.max_insertion_speed) {
+  } else if (std::abs(c.insertion_velocity()) > params_.max_insertion_speed * kTolerance) {
     why = "insertion velocity " + std::to_string(c.insertion_velocity()) + " m/s above max_insertion_speed_mps";
-  } else if (std::abs(c.roll_velocity()) > params_.max_roll_speed) {
+  } else if (std::abs(c.roll_velocity()) > params_.max_roll_speed * kTolerance) {
     why = "roll velocity " + std::to_string(c.roll_velocity()) + " rad/s above max_roll_speed_radps";
   } else if (c.valid_for_ns() <= 0) {
     why = "valid_for_ns " + std::to_string(c.valid_for_ns()) + " is not positive";

@@ -30,6 +30,10 @@ class SimExecutor::SimContext final : public Context {
   }
 
   void set_state(NodeState state, std::string /*detail*/) override { state_ = state; }
+
+  void request_stop(int exit_code, std::string reason) override {
+    if (!exec_.stop_request_) exec_.stop_request_ = StopRequest{exec_.now_, info_.name, exit_code, std::move(reason)};
+  }
   NodeState state() const { return state_; }
 
  protected:
@@ -188,8 +192,8 @@ bool SimExecutor::step() {
 
 void SimExecutor::run_until(Nanos t) {
   start_pending();
-  while (!queue_.empty() && queue_.top().time <= t) step();
-  if (t > now_) now_ = t;
+  while (!stop_request_ && !queue_.empty() && queue_.top().time <= t) step();
+  if (!stop_request_ && t > now_) now_ = t;
 }
 
 void SimExecutor::shutdown() {

@@ -46,9 +46,14 @@ TEST(TargetTrackerDds, AnswersAnImageWithItsTarget) {
   m.encoding(imaging::ENCODING_MONO8);
   m.X_0_probe(msgs::to_msg(Eigen::Isometry3d(Eigen::Isometry3d::Identity())));
   m.data().assign(image.data, image.data + image.total());
+  // Match first: under a loaded parallel ctest the tracker process and DDS discovery can take
+  // seconds (a 10 s publish_until without this wait failed once in three clean CI runs).
+  probe.publish("imaging/us_image", Qos::image, m);
+  ASSERT_TRUE(probe.wait_for_readers("imaging/us_image", 1, 30s)) << "the tracker never matched imaging/us_image\n"
+                                                                   << tracker->err();
   auto target = probe.publish_until<imaging::UsImage, imaging::Target>(
       "imaging/us_image", Qos::image, m, "imaging/target", Qos::state,
-      [&](const imaging::Target& t) { return t.stamp() == m.stamp(); }, 10s);
+      [&](const imaging::Target& t) { return t.stamp() == m.stamp(); }, 20s);
   ASSERT_TRUE(target.has_value()) << tracker->err();
   ASSERT_TRUE(target->valid()) << target->reason();
   EXPECT_LT((msgs::to_eigen(target->p_0_target()) - scene.p_0_target).norm(), 0.5e-3);

@@ -30,7 +30,7 @@ TEST(ClosedLoop, InsertionInMovingGelatinReachesTheTarget) {
   EXPECT_LE(r.error_mm, 1.5);
   EXPECT_GT(r.trace.size(), 20u);
   // It moved: the tip went roughly the target depth along the needle axis (F0 x).
-  EXPECT_GT(r.trace.back().p_tip.x() - r.trace.front().p_tip.x(), 0.015);
+  EXPECT_GT(r.trace.back().p_0_tip.x() - r.trace.front().p_0_tip.x(), 0.015);
 }
 
 TEST(ClosedLoop, TargetBehindTheTipIsUnreachableWithAReason) {

@@ -2,8 +2,6 @@
 
 #include <chrono>
 #include <cmath>
-#include <optional>
-#include <random>
 #include <sstream>
 
 #include <yaml-cpp/yaml.h>
@@ -13,7 +11,6 @@
 #include <nsteer/runtime/params.hpp>
 #include <nsteer/runtime/sim_executor.hpp>
 #include <nsteer/sim/world.hpp>
-#include <nsteer/sim_world/sim_world_node.hpp>
 
 namespace nsteer::cli {
 
@@ -50,64 +47,6 @@ const char* method_name(int method) {
     default: return "nid_at_insertion";
   }
 }
-
-// STAND-IN for ft_sensor(sim, compensate): the ft_sensor component has no sim backend and no
-// gravity/bias compensation in this tree yet, so this node publishes what the compensated sensor
-// would: the true base wrench of sim/truth in the needle base frame (frame "needle_base"), with
-// the Nano43's resolution as Gaussian noise, at the world rate.
-class CompensatedWrenchStandIn : public runtime::Node {
- public:
-  CompensatedWrenchStandIn(runtime::Context& ctx, std::uint64_t seed) : rng_(seed) {
-    out_ = ctx.writer<nsteer::sensing::Wrench>("sensing/wrench", runtime::Qos::sensor);
-    ctx.subscribe<nsteer::sim::SimTruth>("sim/truth", runtime::Qos::state, [this](const nsteer::sim::SimTruth& t) {
-      std::normal_distribution<double> nf(0.0, 2e-3), nt(0.0, 25e-6);
-      nsteer::sensing::Wrench w;
-      w.stamp(t.stamp());
-      w.valid(true);
-      w.frame("needle_base");
-      w.force(msgs::to_msg(Eigen::Vector3d(msgs::to_eigen(t.force_base()) +
-                                           Eigen::Vector3d(nf(rng_), nf(rng_), nf(rng_)))));
-      w.torque(msgs::to_msg(Eigen::Vector3d(msgs::to_eigen(t.torque_base()) +
-                                            Eigen::Vector3d(nt(rng_), nt(rng_), nt(rng_)))));
-      out_.write(std::move(w));
-    });
-    ctx.set_state(runtime::NodeState::ok);
-  }
-
- private:
-  std::mt19937_64 rng_;
-  runtime::Writer<nsteer::sensing::Wrench> out_;
-};
-
-// STAND-IN for us_imager(sim) + target_tracker: every us_period the target centre of sim/truth
-// (stamped with the acquisition time) with 0.3 mm RMS noise per axis, the tracker's accuracy in
-// Case I; the executor's link on imaging/target adds the paper's 350 ms latency.
-class UsTargetStandIn : public runtime::Node {
- public:
-  UsTargetStandIn(runtime::Context& ctx, double period, std::uint64_t seed) : rng_(seed) {
-    out_ = ctx.writer<nsteer::imaging::Target>("imaging/target", runtime::Qos::state);
-    ctx.subscribe<nsteer::sim::SimTruth>("sim/truth", runtime::Qos::state,
-                                         [this](const nsteer::sim::SimTruth& t) { truth_ = t; });
-    ctx.every(from_seconds(period), [this] {
-      if (!truth_) return;
-      std::normal_distribution<double> n(0.0, 0.3e-3 / std::sqrt(3.0));
-      nsteer::imaging::Target m;
-      m.stamp(truth_->stamp());
-      m.valid(true);
-      m.confidence(1.0);
-      m.radius(truth_->target_radius());
-      m.p_0_target(msgs::to_msg(Eigen::Vector3d(msgs::to_eigen(truth_->p_0_target()) +
-                                                Eigen::Vector3d(n(rng_), n(rng_), n(rng_)))));
-      out_.write(std::move(m));
-    });
-    ctx.set_state(runtime::NodeState::ok);
-  }
-
- private:
-  std::mt19937_64 rng_;
-  std::optional<nsteer::sim::SimTruth> truth_;
-  runtime::Writer<nsteer::imaging::Target> out_;
-};
 
 runtime::Node& add(runtime::SimExecutor& exec, const std::string& name, const std::string& component,
                    const std::string& backend, const YAML::Node& params) {
@@ -151,10 +90,7 @@ ClosedLoopResult run_closed_loop(const ClosedLoopConfig& c) {
   if (c.codecs) opt.codecs = &msgs::codecs();
   runtime::SimExecutor exec(opt);
 
-  exec.set_link("imaging/target", {.latency = from_seconds(c.us_latency_s)});
-
   const bool supported = c.method == 3;
-  sim_world::SimWorldNode* world = nullptr;
   {
     YAML::Node p;
     p["phantom"] = c.phantom;
@@ -162,7 +98,7 @@ ClosedLoopResult run_closed_loop(const ClosedLoopConfig& c) {
     p["target_radius_mm"] = c.target_radius_mm;
     p["seed"] = static_cast<std::int64_t>(c.seed);
     p["needle_support"] = supported ? "supported" : "free";
-    world = dynamic_cast<sim_world::SimWorldNode*>(&add(exec, "sim_world", "sim_world", "", p));
+    add(exec, "sim_world", "sim_world", "", p);
   }
   {
     YAML::Node p;
@@ -182,12 +118,28 @@ ClosedLoopResult run_closed_loop(const ClosedLoopConfig& c) {
     p["sim"]["seed"] = static_cast<std::int64_t>(c.seed + 101);
     add(exec, "em_tracker", "em_tracker", "sim", p);
   }
-  exec.add<CompensatedWrenchStandIn>({"ft_sensor_standin", "stand-in", "", "sim"}, c.seed + 202);
-  exec.add<UsTargetStandIn>({"us_target_standin", "stand-in", "", "sim"}, c.us_period_s, c.seed + 303);
+  {
+    // The F/T sensor with the real compensation path: the NID's weight by the measured pose and
+    // the bias registered at start (needle unloaded) removed, carried to the needle base frame.
+    YAML::Node p;
+    p["compensate"] = true;
+    p["sim"]["seed"] = static_cast<std::int64_t>(c.seed + 202);
+    add(exec, "ft_sensor", "ft_sensor", "sim", p);
+  }
+  {
+    // B-mode frames rendered from sim/truth every us_period, published us_latency later.
+    YAML::Node p;
+    p["phantom"] = c.phantom;
+    p["period_s"] = c.us_period_s;
+    p["latency_s"] = c.us_latency_s;
+    p["seed"] = static_cast<std::int64_t>(c.seed + 303);
+    add(exec, "us_imager", "us_imager", "sim", p);
+  }
+  add(exec, "target_tracker", "target_tracker", "", YAML::Node(YAML::NodeType::Map));
   {
     YAML::Node p;
     p["tissue"] = nominal_tissue(c.phantom);
-    p["wrench_sign"] = 1.0;  // sensing/wrench carries the force on the needle at its base
+    p["wrench_sign"] = -1.0;  // sensing/wrench: the needle's load on the NID (compensated sensor)
     add(exec, "needle_estimator", "needle_estimator", "", p);
   }
   {
@@ -195,91 +147,31 @@ ClosedLoopResult run_closed_loop(const ClosedLoopConfig& c) {
     p["method"] = method_name(c.method);
     p["v_tip_mps"] = c.v_tip;
     p["lateral_force_task"] = c.lateral_force_task;
-    p["wrench_sign"] = 1.0;  // sensing/wrench (stand-in) carries the force on the needle at its base
+    p["wrench_sign"] = -1.0;  // sensing/wrench: the needle's load on the NID (compensated sensor)
     p["tissue"] = nominal_tissue(c.phantom);
+    if (c.controller_params.IsMap()) {
+      for (const auto& kv : c.controller_params) p[kv.first.as<std::string>()] = kv.second;
+    }
     add(exec, "steering_controller", "steering_controller", "", p);
   }
 
-  // The scorer: sim/truth and what the controller sees, and START.
-  runtime::Context& probe = exec.make_context({"experiment", "nsteer", "", "sim"});
-  auto command_out = probe.writer<nsteer::system::Command>("system/command", runtime::Qos::command);
-  std::optional<nsteer::sim::SimTruth> truth;
-  std::optional<nsteer::control::ControllerStatus> status;
-  std::optional<Eigen::Vector3d> tracked;
-  probe.subscribe<nsteer::sim::SimTruth>("sim/truth", runtime::Qos::state,
-                                         [&](const nsteer::sim::SimTruth& t) { truth = t; });
-  probe.subscribe<nsteer::control::ControllerStatus>("control/status", runtime::Qos::state,
-                                                     [&](const nsteer::control::ControllerStatus& s) { status = s; });
-  probe.subscribe<nsteer::imaging::Target>("imaging/target", runtime::Qos::state, [&](const nsteer::imaging::Target& t) {
-    if (t.valid()) tracked = msgs::to_eigen(t.p_0_target());
-  });
-
-  const Nanos t_start = from_seconds(c.start_after_s);
+  // The operator: START at start_after_s, the phases, the score from sim/truth at the end.
   const double timeout = c.timeout_s > 0.0 ? c.timeout_s : c.target_mm.z() * 1e-3 / c.v_tip * 2.0 + 30.0;
-  const Nanos t_end = t_start + from_seconds(timeout);
-  exec.run_until(t_start);
+  insertion_runner::InsertionRunnerNode* runner = nullptr;
   {
-    nsteer::system::Command cmd;
-    cmd.stamp(exec.now());
-    cmd.kind(nsteer::system::CommandKind::COMMAND_START);
-    cmd.origin("nsteer experiment");
-    command_out.write(cmd);
+    YAML::Node p;
+    p["start_after_s"] = c.start_after_s;
+    p["timeout_s"] = timeout;
+    p["stop_when_done"] = true;
+    runner = dynamic_cast<insertion_runner::InsertionRunnerNode*>(&add(exec, "runner", "insertion_runner", "", p));
   }
-
-  nsteer::control::Phase last_phase = nsteer::control::Phase::PHASE_IDLE;
-  double f_sum = 0.0, f_max = 0.0;
-  long f_n = 0;
-  const Nanos step = from_seconds(0.05);
-  bool done = false;
-  while (!done && exec.now() < t_end) {
-    exec.run_for(step);
-    const double t = to_seconds(exec.now() - t_start);
-    if (truth) {
-      const Eigen::Vector3d f = msgs::to_eigen(truth->force_base());
-      const double f_lat = std::hypot(f.x(), f.y());
-      f_sum += f_lat;
-      f_max = std::max(f_max, f_lat);
-      ++f_n;
-      TraceSample s;
-      s.t = t;
-      s.p_tip = msgs::to_eigen(truth->p_0_tip());
-      s.p_target = msgs::to_eigen(truth->p_0_target());
-      if (tracked) s.p_target_tracked = *tracked;
-      s.f_lat = f_lat;
-      {
-        const Eigen::Vector3d z = msgs::to_eigen(truth->z_0_tip()).normalized();
-        const Eigen::Vector3d d = s.p_target - s.p_tip;
-        s.lateral_distance = (d - d.dot(z) * z).norm();
-      }
-      res.trace.push_back(s);
-    }
-    if (status && status->phase() != last_phase) {
-      last_phase = status->phase();
-      std::ostringstream line;
-      line << t << " s: phase " << static_cast<int>(last_phase) << " " << status->reason();
-      res.phases.push_back(line.str());
-      if (last_phase == nsteer::control::Phase::PHASE_REACHED) {
-        res.reached = true;
-        res.reason = status->reason();
-        done = true;
-      } else if (last_phase == nsteer::control::Phase::PHASE_FAULT || last_phase == nsteer::control::Phase::PHASE_STOP) {
-        res.reached = false;
-        res.reason = "controller " + std::string(last_phase == nsteer::control::Phase::PHASE_FAULT ? "FAULT" : "STOP") +
-                     ": " + status->reason();
-        done = true;
-      }
-    }
-  }
-  if (!done) {
+  if (c.instrument) c.instrument(exec);
+  exec.run_until(from_seconds(c.start_after_s + timeout + 1.0));
+  static_cast<insertion_runner::InsertionResult&>(res) = runner->result();
+  if (!res.finished) {
     res.reached = false;
-    res.reason = "timeout after " + std::to_string(timeout) + " s without REACHED";
+    res.reason = "the simulation ended before the runner finished";
   }
-  if (world != nullptr) res.error_mm = sim::World::targeting_error(world->world().truth()) * 1e3;
-  if (f_n > 0) {
-    res.mean_lateral_force_mN = f_sum / static_cast<double>(f_n) * 1e3;
-    res.max_lateral_force_mN = f_max * 1e3;
-  }
-  res.duration_s = to_seconds(exec.now() - t_start);
   res.simulated_s = to_seconds(exec.now());
   exec.shutdown();
   res.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
@@ -306,19 +198,7 @@ Json trial_json(const Eigen::Vector3d& target_mm, double period_s, const ClosedL
 }
 
 void write_trace(const std::string& path, const ClosedLoopResult& r) {
-  std::ostringstream s;
-  s << "# t_s tip_x tip_y tip_z target_x target_y target_z tracked_x tracked_y tracked_z f_lat_mN lateral_mm\n";
-  for (const auto& x : r.trace) {
-    s << x.t;
-    for (int k = 0; k < 3; ++k) s << ' ' << x.p_tip[k] * 1e3;
-    for (int k = 0; k < 3; ++k) s << ' ' << x.p_target[k] * 1e3;
-    for (int k = 0; k < 3; ++k) {
-      if (std::isfinite(x.p_target_tracked[k])) s << ' ' << x.p_target_tracked[k] * 1e3;
-      else s << " NaN";
-    }
-    s << ' ' << x.f_lat * 1e3 << ' ' << x.lateral_distance * 1e3 << '\n';
-  }
-  write_text_file(path, s.str());
+  write_text_file(path, insertion_runner::trace_text(r));
 }
 
 std::pair<double, double> mean_std(const std::vector<double>& v) {
@@ -329,31 +209,6 @@ std::pair<double, double> mean_std(const std::vector<double>& v) {
   double s = 0.0;
   for (double x : v) s += (x - m) * (x - m);
   return {m, v.size() > 1 ? std::sqrt(s / static_cast<double>(v.size() - 1)) : 0.0};
-}
-
-std::string plot_script(std::size_t n) {
-  std::ostringstream s;
-  auto each = [&](const std::string& using_, const std::string& title) {
-    for (std::size_t i = 1; i <= n; ++i) {
-      s << (i == 1 ? "plot " : ", ") << "'trial" << i << ".dat' using " << using_ << " with lines title '" << title
-        << " " << i << "'";
-    }
-  };
-  s << "set terminal pngcairo size 1000,600\nset grid\nset datafile missing 'NaN'\n";
-  s << "set output 'path.png'\nset title 'Needle tip path vs target (F0)'\nset xlabel 'F0 x (mm)'\nset ylabel 'F0 z (mm)'\n";
-  for (std::size_t i = 1; i <= n; ++i) {
-    s << (i == 1 ? "plot " : ", ") << "'trial" << i << ".dat' using 2:4 with lines title 'tip " << i << "', 'trial" << i
-      << ".dat' using 5:7 with lines dashtype 2 title 'target " << i << "'";
-  }
-  s << "\nset output 'force.png'\nset title 'Lateral force at the needle base'\nset xlabel 't (s)'\nset ylabel '|f_lat| (mN)'\n";
-  each("1:11", "trial");
-  s << "\nset output 'target.png'\nset title 'Tracked (as received, 350 ms late) vs true target, F0 z'\nset xlabel 't (s)'\nset ylabel 'z (mm)'\n";
-  for (std::size_t i = 1; i <= n; ++i) {
-    s << (i == 1 ? "plot " : ", ") << "'trial" << i << ".dat' using 1:7 with lines title 'true " << i << "', 'trial" << i
-      << ".dat' using 1:10 with lines dashtype 2 title 'tracked " << i << "'";
-  }
-  s << "\n";
-  return s.str();
 }
 
 }  // namespace nsteer::cli

@@ -1,17 +1,21 @@
-// The whole simulated system in one runtime::SimExecutor (virtual time): sim_world,
-// phantom_motion(sim), robot_driver(sim), nid_driver(sim), em_tracker(sim), needle_estimator and
-// steering_controller, plus two clearly named stand-ins for parts not usable in this composition
-// yet (see closed_loop.cpp): the compensated F/T wrench and the ultrasound target (from sim/truth,
-// with the paper's 350 ms latency on imaging/target). Used by `nsteer experiment case2|case3` and
-// the integration test.
+// The whole simulated system in one runtime::SimExecutor (virtual time), every node the real
+// component with its sim backend: sim_world, phantom_motion, robot_driver, nid_driver,
+// em_tracker, ft_sensor (compensated), us_imager (B-mode frames from sim/truth, published
+// us_latency late), target_tracker, needle_estimator and steering_controller. Used by
+// `nsteer experiment case2|case3` and the integration test.
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <limits>
 #include <string>
 #include <vector>
 
 #include <Eigen/Core>
+#include <yaml-cpp/yaml.h>
+
+#include <nsteer/insertion_runner/insertion_runner_node.hpp>
+#include <nsteer/runtime/sim_executor.hpp>
 
 namespace nsteer::cli {
 
@@ -25,33 +29,21 @@ struct ClosedLoopConfig {
   int method = 3;                                          // paper Case II method ①②③
   bool lateral_force_task = true;                          // e5
   double v_tip = 2e-3;                                     // m/s, e1 insertion speed
-  double us_latency_s = 0.35;                              // imaging/target link latency
+  double us_latency_s = 0.35;                              // us_imager acquisition -> publication
   double us_period_s = 0.11;                               // a new volume every 110 ms
   double start_after_s = 1.0;                              // START on system/command at this time
   double timeout_s = 0.0;                                  // 0: from the target depth and v_tip
   bool codecs = false;                                     // CDR round-trip of every message
+  // Extra steering_controller parameters (its README's keys), over the ones above.
+  YAML::Node controller_params;
+  // Called once the system is composed, before it runs: tests add probes or inject faults.
+  std::function<void(runtime::SimExecutor&)> instrument;
 };
 
-struct TraceSample {
-  double t = 0.0;                     // s since START
-  Eigen::Vector3d p_tip = Eigen::Vector3d::Zero();          // F0, m
-  Eigen::Vector3d p_target = Eigen::Vector3d::Zero();       // true target, F0, m
-  Eigen::Vector3d p_target_tracked = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
-  double f_lat = 0.0;                 // N, |lateral base force| (truth, needle base frame x–y)
-  double lateral_distance = 0.0;      // m, target to tip axis (truth)
-};
-
-struct ClosedLoopResult {
-  bool reached = false;
-  std::string reason;                 // why it ended (REACHED reason, FAULT reason, timeout, unreachable)
-  double error_mm = std::numeric_limits<double>::quiet_NaN();  // target centre to tip axis at the end
-  double mean_lateral_force_mN = std::numeric_limits<double>::quiet_NaN();
-  double max_lateral_force_mN = std::numeric_limits<double>::quiet_NaN();
-  double duration_s = 0.0;            // START to the end (virtual)
-  double simulated_s = 0.0;           // virtual time simulated
-  double wall_s = 0.0;                // wall-clock time spent
-  std::vector<TraceSample> trace;     // 20 Hz
-  std::vector<std::string> phases;    // "t phase reason" at each phase change
+// One insertion's outcome as insertion_runner scored it, plus the cost of simulating it.
+struct ClosedLoopResult : insertion_runner::InsertionResult {
+  double simulated_s = 0.0;  // virtual time simulated
+  double wall_s = 0.0;       // wall-clock time spent
 };
 
 // Empty when the target can be reached, else why not (behind the tip, outside the workspace).
@@ -69,10 +61,9 @@ namespace nsteer::cli {
 
 // Output helpers shared by case2 and case3.
 Json trial_json(const Eigen::Vector3d& target_mm, double period_s, const ClosedLoopResult& r);
-// Columns: t, tip xyz (mm), true target xyz (mm), tracked target xyz (mm), |f_lat| (mN), lateral distance (mm).
+// The trial's trace (insertion_runner::trace_text columns) as a gnuplot data file.
 void write_trace(const std::string& path, const ClosedLoopResult& r);
 std::pair<double, double> mean_std(const std::vector<double>& v);
-// gnuplot program drawing path.png, force.png and target.png from trial1..N.dat in the run folder.
-std::string plot_script(std::size_t trials);
+using insertion_runner::plot_script;
 
 }  // namespace nsteer::cli

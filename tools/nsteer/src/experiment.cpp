@@ -184,23 +184,4 @@ std::string default_run_dir(const std::string& name) {
   return "runs/" + name + "-" + buf;
 }
 
-void write_text_file(const std::string& path, const std::string& text) {
-  std::ofstream out(path, std::ios::binary);
-  out << text;
-  out.close();
-  if (!out) throw std::runtime_error("cannot write '" + path + "'");
-}
-
-bool run_gnuplot(const std::string& script, const std::string& work_dir, std::string* error) {
-  const std::string script_path = work_dir + "/plots.gp";
-  write_text_file(script_path, script);
-  const std::string cmd = "cd '" + work_dir + "' && gnuplot plots.gp > plots.log 2>&1";
-  const int rc = std::system(cmd.c_str());
-  if (rc != 0) {
-    if (error != nullptr) *error = "gnuplot failed (exit " + std::to_string(rc) + "); see " + work_dir + "/plots.log";
-    return false;
-  }
-  return true;
-}
-
 }  // namespace nsteer::cli

@@ -45,6 +45,7 @@ struct Child {
   int fd = -1;  // read end of the child's stdout+stderr
   std::string pending;
   bool running = false;
+  bool ends_launch = false;  // on_exit: end_launch
   int status = 0;
 };
 
@@ -212,6 +213,7 @@ int launch_main(const Args& raw) {
     if (!host.empty() && p.host != host) continue;
     Child c;
     c.name = p.name;
+    c.ends_launch = p.ends_launch;
     c.argv = process_command(p, file, domain);
     children.push_back(std::move(c));
   }
@@ -234,6 +236,8 @@ int launch_main(const Args& raw) {
   ::sigaction(SIGINT, &sa, nullptr);
   ::sigaction(SIGTERM, &sa, nullptr);
   ::signal(SIGPIPE, SIG_IGN);
+  // Children that open a participant of their own (recorder, tools) find the run's domain here.
+  ::setenv("NSTEER_DOMAIN", (domain.empty() ? std::to_string(spec.domain) : domain).c_str(), 1);
 
   for (auto& c : children) {
     if (!spawn(c)) {
@@ -254,6 +258,12 @@ int launch_main(const Args& raw) {
       break;
     }
     if (Child* dead = reap(children)) {
+      if (dead->ends_launch && WIFEXITED(dead->status)) {
+        rc = WEXITSTATUS(dead->status);
+        std::printf("nsteer launch: process '%s' %s and ends the launch; stopping the others\n", dead->name.c_str(),
+                    describe_exit(dead->status).c_str());
+        break;
+      }
       std::fprintf(stderr, "nsteer launch: process '%s' %s unexpectedly; stopping the others\n", dead->name.c_str(),
                    describe_exit(dead->status).c_str());
       rc = 1;

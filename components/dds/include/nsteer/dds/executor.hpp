@@ -21,6 +21,7 @@
 #pragma once
 
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -85,6 +86,8 @@ class DdsExecutor {
   // Thread-safe (also before run(): run() then starts and stops at once).
   void stop();
   bool stop_requested() const;
+  // The exit code a node asked for with Context::request_stop (the first one), if any.
+  std::optional<int> requested_exit_code() const;
 
   // Number of matched remote endpoints of this executor's writers (Direction::write) or
   // readers (Direction::read) on `topic`: tests wait for discovery with it.

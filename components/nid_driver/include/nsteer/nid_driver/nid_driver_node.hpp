@@ -35,7 +35,7 @@ class NidDriverNode : public runtime::Node {
     std::string backend;
     double rate = 125.0;                  // Hz
     double max_insertion_speed = 0.005;   // m/s, faster commands are refused
-    double max_roll_speed = 3.0;          // rad/s
+    double max_roll_speed = 6.0;          // rad/s (= steering_controller's roll limit and the motor's full speed)
     double stroke = 0.12;                 // m, carriage travel; no insertion beyond, no retraction below 0
     double needle_length_at_zero = 0.0;   // m, needle outside the NID tip with the carriage at 0
     // gertbot

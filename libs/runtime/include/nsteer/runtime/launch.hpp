@@ -25,6 +25,9 @@ struct NodeSpec {
 struct ProcessSpec {
   std::string name;
   std::string host;
+  // on_exit: end_launch — its exit (e.g. insertion_runner after one insertion) ends the launch
+  // with its exit code; otherwise any exit before the stop is a fault.
+  bool ends_launch = false;
   std::vector<NodeSpec> nodes;
   std::string where;
 };

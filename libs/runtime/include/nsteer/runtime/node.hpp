@@ -153,6 +153,12 @@ class Context {
   // The state this node's heartbeat reports.
   virtual void set_state(NodeState state, std::string detail = {}) = 0;
 
+  // Asks the executor to stop: for a node whose job is done (e.g. insertion_runner after one
+  // insertion). Every node then gets on_shutdown() as on a signal. Under DDS the process exits
+  // with exit_code (the first request wins); in simulation run_until() returns at once and
+  // SimExecutor::stop_request() tells who asked and why. Never throws.
+  virtual void request_stop(int exit_code, std::string reason) = 0;
+
   const std::vector<TopicDecl>& declared() const { return declared_; }
 
  protected:

@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <functional>
 #include <map>
+#include <optional>
 #include <memory>
 #include <queue>
 #include <random>
@@ -77,13 +78,23 @@ class SimExecutor {
 
   Nanos now() const { return now_; }
 
-  // Processes every event up to and including time t, then sets now() = t.
+  // Processes every event up to and including time t, then sets now() = t; returns early (now()
+  // at the requesting event) once a node called Context::request_stop.
   void run_until(Nanos t);
   void run_for(Nanos duration) { run_until(now_ + duration); }
   // Processes the next event; false when nothing is scheduled.
   bool step();
   // Calls on_shutdown() on every node (once).
   void shutdown();
+
+  struct StopRequest {
+    Nanos time = 0;
+    std::string node;
+    int exit_code = 0;
+    std::string reason;
+  };
+  // The first Context::request_stop of any node, if one came.
+  const std::optional<StopRequest>& stop_request() const { return stop_request_; }
 
   const std::vector<EventRecord>& events() const { return events_; }
   // Called for every event as it is reported (e.g. to publish it on system/event).
@@ -140,6 +151,7 @@ class SimExecutor {
   std::vector<EventRecord> events_;
   std::function<void(const EventRecord&)> event_sink_;
   bool shut_down_ = false;
+  std::optional<StopRequest> stop_request_;
 };
 
 }  // namespace nsteer::runtime

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include <nsteer/cli/command.hpp>
+#include <nsteer/insertion_runner/insertion_runner_node.hpp>
 
 namespace nsteer::cli {
 
@@ -52,10 +53,10 @@ class Json {
 void make_output_dir(const std::string& dir);
 // Default output folder: runs/<case>-<UTC timestamp>.
 std::string default_run_dir(const std::string& name);
-void write_text_file(const std::string& path, const std::string& text);
-
-// Runs gnuplot on `script` (a complete gnuplot program writing PNG files). Returns false and
-// fills error when gnuplot is missing or fails; callers report it and keep the other outputs.
-bool run_gnuplot(const std::string& script, const std::string& work_dir, std::string* error);
+// Files and gnuplot (insertion_runner's: a single run writes the same folder layout).
+// run_gnuplot returns false with *error when gnuplot is missing or fails; callers report it and
+// keep the other outputs.
+using insertion_runner::run_gnuplot;
+using insertion_runner::write_text_file;
 
 }  // namespace nsteer::cli

@@ -1,0 +1,81 @@
+// The main job over DDS: launch_configs/sim_gelatin.yaml, every component in its own process,
+// real time, started by `nsteer launch`. The test keeps the file's composition and parameters
+// and changes only what makes it short and private: its own domain, a target 25 mm deep, a
+// 4 mm/s insertion, a run folder in /tmp. insertion_runner must end the launch by itself with
+// exit code 0, print the targeting error, and leave result.json, the trace and the recording.
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+
+#include <gtest/gtest.h>
+#include <yaml-cpp/yaml.h>
+
+#include <nsteer/testing/component.hpp>
+
+namespace nsteer::testing {
+namespace {
+
+using namespace std::chrono_literals;
+namespace fs = std::filesystem;
+
+// The node entry called `name` (a YAML::Node refers into root: changes land in root).
+YAML::Node find_node(const YAML::Node& root, const std::string& name) {
+  for (const auto& p : root["processes"]) {
+    for (const auto& n : p["nodes"]) {
+      if (n["name"].as<std::string>() == name) return n;
+    }
+  }
+  return YAML::Node(YAML::NodeType::Undefined);
+}
+
+TEST(SimLaunch, OneShortInsertionOverDdsEndsTheLaunchWithTheTargetingError) {
+  const fs::path dir = fs::temp_directory_path() / ("nsteer_sim_launch_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  YAML::Node root = YAML::LoadFile(source_path("launch_configs/sim_gelatin.yaml"));
+  const int domain = unique_domain();
+  root["domain"] = domain;
+  root["qos_file"] = source_path("deploy/qos/nsteer.xml");
+  auto set = [&](const std::string& node, const std::string& key, const YAML::Node& value) {
+    YAML::Node n = find_node(root, node);
+    ASSERT_TRUE(n.IsMap()) << "sim_gelatin.yaml has no node " << node;
+    n["params"][key] = value;
+  };
+  set("sim_world", "target_mm", YAML::Load("[1.5, -1.0, 25.0]"));
+  set("steering_controller", "v_tip_mps", YAML::Load("0.004"));
+  set("insertion_runner", "run_dir", YAML::Node((dir / "run").string()));
+  set("insertion_runner", "timeout_s", YAML::Load("60"));
+  set("recorder", "output", YAML::Node((dir / "run" / "recording.mcap").string()));
+  const fs::path file = dir / "sim_gelatin_short.yaml";
+  {
+    std::ofstream out(file);
+    out << YAML::Dump(root) << "\n";
+  }
+
+  ChildProcess launcher(bin_path("nsteer"), {"launch", file.string(), "--grace", "5"});
+  const auto code = launcher.wait_for_exit(150s);
+  const std::string out = launcher.out() + launcher.err();
+  ASSERT_TRUE(code.has_value()) << "the launch did not end by itself\n" << out;
+  EXPECT_EQ(*code, 0) << out;
+  EXPECT_NE(out.find("START sent"), std::string::npos) << out;
+  EXPECT_NE(out.find("INSERT"), std::string::npos) << out;
+  EXPECT_NE(out.find("REACHED"), std::string::npos) << out;
+  const std::regex error_line(R"(targeting error: (\d+\.\d\d) mm)");
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(out, m, error_line)) << out;
+  const double error_mm = std::stod(m[1]);
+  std::printf("over DDS: targeting error %.2f mm\n", error_mm);
+  EXPECT_LE(error_mm, 2.0) << out;
+  EXPECT_NE(out.find("ends the launch"), std::string::npos) << out;
+  EXPECT_TRUE(fs::exists(dir / "run" / "result.json"));
+  EXPECT_TRUE(fs::exists(dir / "run" / "trial1.dat"));
+  EXPECT_TRUE(fs::exists(dir / "run" / "recording.mcap"));
+  if (fs::exists(dir / "run" / "recording.mcap")) {
+    EXPECT_GT(fs::file_size(dir / "run" / "recording.mcap"), 10000u);
+  }
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace nsteer::testing
