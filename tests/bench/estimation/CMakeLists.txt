@@ -1,0 +1,1 @@
+nsteer_add_bench(bench_estimation SOURCES bench_estimation.cpp DEPS nsteer::estimation)
