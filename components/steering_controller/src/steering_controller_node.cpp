@@ -4,6 +4,7 @@
 #include <cmath>
 #include <algorithm>
 #include <sstream>
+#include <stdexcept>
 #include <vector>
 
 #include <nsteer/msgs/eigen.hpp>
@@ -108,6 +109,31 @@ SteeringControllerNode::Params SteeringControllerNode::Params::load(runtime::Par
   }
   if (const std::string why = c.invalid_reason(); !why.empty()) r.fail(why.substr(0, why.find(' ')), why);
   {
+    runtime::ParamReader d = r.child("delay_compensation");
+    estimation::TargetPredictorParams& tp = p.target_prediction;
+    p.delay_compensation = d.optional("enabled", p.delay_compensation, "",
+                                      "steer to imaging/target predicted to the present (periodic motion model)");
+    tp.max_horizon = d.optional("max_horizon_s", tp.max_horizon, "s",
+                                "longest prediction past the last measurement's stamp (else the measurement)",
+                                Range{0.0, 10.0});
+    tp.period_min = d.optional("period_min_s", tp.period_min, "s", "shortest breathing period searched", Range{1.0, 60.0});
+    tp.period_max = d.optional("period_max_s", tp.period_max, "s", "longest breathing period searched", Range{1.0, 120.0});
+    tp.window_max = d.optional("window_max_s", tp.window_max, "s", "measurements kept for the period search",
+                               Range{5.0, 600.0});
+    tp.max_residual_rms = d.optional("max_residual_rms_m", tp.max_residual_rms, "m",
+                                     "largest fit / hold-out residual RMS that still compensates", Range{1e-5, 0.01});
+    d.finish();
+    if (tp.period_max <= tp.period_min) d.fail("period_max_s", "must be greater than period_min_s");
+    if (tp.window_max < tp.min_coverage_periods * tp.period_min) {
+      d.fail("window_max_s", "must cover min_coverage_periods (1.2) x period_min_s");
+    }
+    try {
+      tp.validate();
+    } catch (const std::invalid_argument& e) {
+      d.fail("delay_compensation", e.what());
+    }
+  }
+  {
     runtime::ParamReader n = r.child("needle");
     p.needle = needle::load_needle(n);
     runtime::ParamReader t = r.child("tissue");
@@ -139,7 +165,8 @@ SteeringControllerNode::SteeringControllerNode(runtime::Context& ctx, const Para
       params_(params),
       model_(needle::Model(params.needle, params.tissue, params.model)),
       controller_(params.control, model_),
-      machine_(params.align_timeout) {
+      machine_(params.align_timeout),
+      predictor_(params.target_prediction) {
   twist_out_ = ctx.writer<nsteer::control::RobotTwist>("control/robot_twist", runtime::Qos::command);
   nid_out_ = ctx.writer<nsteer::control::NidCommand>("control/nid_command", runtime::Qos::command);
   status_out_ = ctx.writer<nsteer::control::ControllerStatus>("control/status", runtime::Qos::state);
@@ -147,6 +174,11 @@ SteeringControllerNode::SteeringControllerNode(runtime::Context& ctx, const Para
   ctx.subscribe<nsteer::imaging::Target>("imaging/target", runtime::Qos::state, [this](const nsteer::imaging::Target& m) {
     target_.invalid = m.valid() && !msgs::is_finite(m.p_0_target()) ? "imaging/target: non-finite p_0_target" : "";
     target_.msg = m;
+    // Every valid sample, in every phase: the model is warm by START. A repeated or older stamp
+    // is refused by the predictor (counted), never used.
+    if (m.valid() && target_.invalid.empty()) {
+      (void)predictor_.add(runtime::to_seconds(m.stamp()), msgs::to_eigen(m.p_0_target()));
+    }
   });
   ctx.subscribe<nsteer::estimation::NeedleEstimate>(
       "estimation/needle", runtime::Qos::state, [this](const nsteer::estimation::NeedleEstimate& m) {
@@ -255,7 +287,7 @@ void SteeringControllerNode::tick() {
 
   control::Measurements meas;
   if (target_.msg && target_.msg->valid() && target_.invalid.empty()) {
-    meas.p_0_target = msgs::to_eigen(target_.msg->p_0_target());
+    meas.p_0_target = target_now(now);
   } else {
     meas.p_0_target = model_.view().X_0_tip * Eigen::Vector3d(0.0, 0.0, 1.0);  // unused: no targeting then
   }
@@ -300,6 +332,25 @@ void SteeringControllerNode::tick() {
   // Computation time (diagnostic only; the control itself reads time from ctx_.now()).
   const double cycle_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   publish(now, v, cycled && cycle_.ok, cycle_time);
+}
+
+Eigen::Vector3d SteeringControllerNode::target_now(runtime::Nanos now) {
+  const Eigen::Vector3d p_0_measured = msgs::to_eigen(target_.msg->p_0_target());
+  if (!params_.delay_compensation) return p_0_measured;
+  const estimation::TargetPrediction pr = predictor_.predict(runtime::to_seconds(now));
+  if (pr.compensated != compensating_) {
+    compensating_ = pr.compensated;
+    std::ostringstream s;
+    s.precision(3);
+    if (pr.compensated) {
+      s << "delay compensation active (" << pr.reason << "): period " << pr.period << " s, residual "
+        << pr.residual_rms * 1e3 << " mm, horizon " << pr.horizon << " s";
+    } else {
+      s << "delay compensation inactive: " << pr.reason << " (horizon " << pr.horizon << " s)";
+    }
+    ctx_.event(runtime::Severity::info, s.str());
+  }
+  return pr.compensated ? pr.p_0_target : p_0_measured;
 }
 
 void SteeringControllerNode::publish(runtime::Nanos now, const control::Vector8d& v, bool with_cycle,

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <random>
 #include <set>
 #include <sstream>
 
@@ -54,6 +55,20 @@ class World {
   double f_lat_sum = 0.0;  // N·samples, |lateral base force| of the truth while the tissue moves
   int f_lat_samples = 0;
   Eigen::Vector3d p_tip0_target{0.002, -0.001, 0.02};  // target in the initial tip frame
+  // Breathing (paper eq. 19, a = 0): b_0·cos²(πt/T − π/2) from t = 0, tissue and target together;
+  // imaging/target then reports the target at its acquisition stamp, target_latency s late.
+  Eigen::Vector3d breathing_b_0 = Eigen::Vector3d::Zero();
+  double breathing_period = 5.0;
+  double target_latency = 0.0;
+  // Error of the target the controller steers to (rebuilt from control/status z_t, σ and the
+  // lateral distance, tip frame) against the true present target, from score_from while inserting.
+  double score_from = 0.0;
+  double target_error_sum2 = 0.0;
+  double target_noise = 0.0;  // m per axis, Gaussian (tracker error)
+  // The controller's model: the status is in its tip frame, which is not the truth's (the
+  // estimate here carries only the lateral tissue offset, not the axial one).
+  const control::NeedleSteeringModel* controller_model = nullptr;
+  int target_error_samples = 0;
 
   World(runtime::SimExecutor& exec)
       : ctx_(exec.make_context({.name = "world", .component = "test", .backend = "", .host = "sim"})),
@@ -84,7 +99,10 @@ class World {
                                                   if (m.valid_for_ns() <= 0) bad_validity = true;
                                                 });
     ctx_.subscribe<nsteer::control::ControllerStatus>("control/status", runtime::Qos::state,
-                                                      [this](const nsteer::control::ControllerStatus& m) { status = m; });
+                                                      [this](const nsteer::control::ControllerStatus& m) {
+                                                        status = m;
+                                                        score_target(m);
+                                                      });
     ctx_.every(from_seconds(1.0 / 125.0), [this] { tick(); });
     ctx_.every(from_seconds(0.05), [this] { slow(); });
     ctx_.every(from_seconds(0.11), [this] { publish_target(); });
@@ -98,6 +116,8 @@ class World {
     command_.write(c);
   }
 
+  // True target at time t (s): the fixed p_0_target, or carried by the breathing tissue.
+  Eigen::Vector3d p_0_target_at(double t) const { return p_0_target + breathing_at(t); }
   double lateral_error() const { return control::target_in_tip(truth_.view().X_0_tip, p_0_target).lateral_distance; }
   double z_t() const { return control::target_in_tip(truth_.view().X_0_tip, p_0_target).p_tip_target.z(); }
   const control::NeedleSteeringModel& truth() const { return truth_; }
@@ -131,6 +151,10 @@ class World {
       moved += std::abs(nid_cmd_->insertion_velocity()) * dt;
     }
     const double tm = runtime::to_seconds(now) - motion_start;
+    if (!breathing_b_0.isZero()) {
+      shift_ = breathing_at(runtime::to_seconds(now));
+      EXPECT_TRUE(truth_.set_tissue_translation(shift_));
+    }
     if (motion_amplitude > 0.0 && tm > 0.0) {
       const double sn = std::sin(M_PI * std::min(tm, motion_period) / motion_period);
       shift_ = Eigen::Vector3d(motion_amplitude * sn * sn, 0.0, 0.0);
@@ -172,13 +196,31 @@ class World {
     e.depth(truth_.view().depth);
     estimate_.write(e);
   }
+  Eigen::Vector3d breathing_at(double t) const {
+    const double c = std::cos(M_PI * t / breathing_period - M_PI / 2);
+    return breathing_b_0 * c * c;
+  }
   void publish_target() {
     imaging::Target t;
-    t.stamp(ctx_.now());
+    const Nanos acquired = ctx_.now() - from_seconds(target_latency);
+    t.stamp(acquired);
     t.valid(true);
     t.confidence(1.0);
-    t.p_0_target(msgs::to_msg(p_0_target));
+    const Eigen::Vector3d noise(noise_(rng_), noise_(rng_), noise_(rng_));
+    t.p_0_target(msgs::to_msg(Eigen::Vector3d(p_0_target_at(runtime::to_seconds(acquired)) + target_noise * noise)));
     target_.write(t);
+  }
+  void score_target(const nsteer::control::ControllerStatus& m) {
+    if (m.phase() != Phase::PHASE_INSERT || !std::isfinite(m.z_t()) || runtime::to_seconds(m.stamp()) < score_from) return;
+    // σ = atan2(y_t, x_t) − π/2 and the lateral distance give x_t, y_t back.
+    const Eigen::Vector3d p_tip_steered(m.lateral_distance() * std::cos(m.sigma() + M_PI / 2),
+                                        m.lateral_distance() * std::sin(m.sigma() + M_PI / 2), m.z_t());
+    if (!controller_model) return;
+    const Eigen::Vector3d p_tip_true =
+        control::target_in_tip(controller_model->view().X_0_tip, p_0_target_at(runtime::to_seconds(m.stamp())))
+            .p_tip_target;
+    target_error_sum2 += (p_tip_steered - p_tip_true).squaredNorm();
+    ++target_error_samples;
   }
 
   runtime::Context& ctx_;
@@ -192,6 +234,8 @@ class World {
   std::optional<nsteer::control::RobotTwist> twist_;
   std::optional<nsteer::control::NidCommand> nid_cmd_;
   Eigen::Vector3d shift_ = Eigen::Vector3d::Zero();
+  std::mt19937_64 rng_{11};
+  std::normal_distribution<double> noise_{0.0, 1.0};
 };
 
 struct Rig {
@@ -346,6 +390,49 @@ TEST(SteeringController, CompensatesLateralTissueMotionWhileInserting) {
   EXPECT_LE(10.0 * with, without);
 }
 
+// RMS distance (m) between the target the controller steers to (from control/status, in its
+// tip frame) and the true present target, over 10 s of insertion into breathing tissue
+// (eq. 19, T = 5 s, 7 mm along F0 x across the needle, 3 mm along F0 z along it) with
+// imaging/target 350 ms late and 0.3 mm noise per axis. The predictor warms up during 12 s in
+// IDLE (it is fed in every phase).
+double steering_target_error(bool delay_compensation) {
+  Node::Params p = test_params();
+  p.delay_compensation = delay_compensation;
+  p.control.lambda_force = 20.0;
+  p.control.v_tip = 2e-3;
+  Rig rig(p);
+  rig.world.p_tip0_target = Eigen::Vector3d(0.0, 0.0, 0.06);
+  rig.world.p_0_target = rig.world.truth().view().X_0_tip * rig.world.p_tip0_target;
+  rig.world.breathing_b_0 = Eigen::Vector3d(7e-3, 0.0, 3e-3);
+  rig.world.breathing_period = 5.0;
+  rig.world.target_latency = 0.35;
+  rig.world.target_noise = 0.3e-3;
+  rig.world.controller_model = &rig.node.model();
+  rig.exec.run_until(from_seconds(12.0));
+  rig.world.score_from = 14.0;  // past ALIGN
+  rig.world.command(nsteer::system::CommandKind::COMMAND_START);
+  rig.exec.run_until(from_seconds(24.0));
+  EXPECT_EQ(rig.world.status.phase(), Phase::PHASE_INSERT) << rig.world.status.reason();
+  EXPECT_GT(rig.world.target_error_samples, 1000);
+  int activations = 0;
+  for (const runtime::EventRecord& e : rig.exec.events()) {
+    if (e.text.find("delay compensation active") != std::string::npos) ++activations;
+  }
+  EXPECT_EQ(activations, delay_compensation ? 1 : 0) << "one info event when compensation starts";
+  return std::sqrt(rig.world.target_error_sum2 / std::max(rig.world.target_error_samples, 1));
+}
+
+TEST(SteeringController, DelayCompensationSteersToThePresentTarget) {
+  const double with = steering_target_error(true);
+  const double without = steering_target_error(false);
+  std::printf("component loop, breathing T = 5 s (7 / 3 mm), target 350 ms late: steered-to target %.3f mm RMS "
+              "from the true one with delay compensation, %.3f mm without\n",
+              with * 1e3, without * 1e3);
+  EXPECT_GT(without, 1e-3);  // the lag matters (measured 1.39 mm; 0.13 mm with compensation)
+  EXPECT_LE(with, 0.3e-3);
+  EXPECT_LE(3.0 * with, without);
+}
+
 Node::Params load(const std::string& yaml) {
   runtime::ParamReader r(YAML::Load(yaml), "test.yaml", "params");
   const runtime::ComponentDef* def = runtime::ComponentRegistry::global().find("steering_controller");
@@ -372,6 +459,16 @@ TEST(SteeringControllerParams, OutOfRangeValuesNameTheKey) {
   EXPECT_NE(config_error("{input_scale: [1, 1, 1, 1, 1, 1, 1]}").find("input_scale"), std::string::npos);
   EXPECT_NE(config_error("{lamda_theta: 1}").find("lamda_theta"), std::string::npos);  // unknown key
   EXPECT_NE(config_error("{needle: {outer_diameter: -1}}").find("outer_diameter"), std::string::npos);
+  EXPECT_FALSE(load("{delay_compensation: {enabled: false}}").delay_compensation);
+  const Node::Params dc = load("{delay_compensation: {max_horizon_s: 1.0, period_min_s: 4, period_max_s: 25}}");
+  EXPECT_TRUE(dc.delay_compensation);
+  EXPECT_EQ(dc.target_prediction.max_horizon, 1.0);
+  EXPECT_EQ(dc.target_prediction.period_min, 4.0);
+  EXPECT_EQ(dc.target_prediction.period_max, 25.0);
+  EXPECT_NE(config_error("{delay_compensation: {period_min_s: 10, period_max_s: 8}}").find("period_max_s"),
+            std::string::npos);
+  EXPECT_NE(config_error("{delay_compensation: {max_horizon_s: -1}}").find("max_horizon_s"), std::string::npos);
+  EXPECT_NE(config_error("{delay_compensation: {enabeld: true}}").find("enabeld"), std::string::npos);
 }
 
 }  // namespace

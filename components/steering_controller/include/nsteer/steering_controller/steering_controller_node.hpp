@@ -16,6 +16,12 @@
 // one does; the controller probes copies of it for the task Jacobians. Nothing moves before START;
 // a non-finite or stale input (older than its age limit, judged by the message stamp) while armed
 // or moving latches FAULT: zero commands until RESET, then START. Parameters: Params::load (README.md).
+//
+// Ultrasound delay compensation: every valid imaging/target (stamped at acquisition, 350–450 ms
+// late) feeds a periodic motion model (estimation::TargetPredictor); with delay_compensation on,
+// each cycle steers to the target predicted to the executor's now when the model is trusted,
+// else to the latest measurement. The model is kept across target losses (same tissue); an info
+// event reports when compensation becomes active or inactive.
 #pragma once
 
 #include <optional>
@@ -25,6 +31,7 @@
 #include <nsteer/control/controller.hpp>
 #include <nsteer/control/needle_model.hpp>
 #include <nsteer/control/phase_machine.hpp>
+#include <nsteer/estimation/target_predictor.hpp>
 #include <nsteer/runtime/node.hpp>
 #include <nsteer/runtime/params.hpp>
 
@@ -51,6 +58,8 @@ class SteeringControllerNode : public runtime::Node {
     double align_tolerance = 0.1;      // rad, |σ| that ends ALIGN
     bool use_measured_force = true;    // e5 rate from sensing/wrench (else from the model)
     double wrench_sign = -1.0;         // +1: sensing/wrench is the force on the needle; -1: on the sensor (as needle_estimator)
+    bool delay_compensation = true;    // steer to imaging/target predicted to the present (libs/estimation)
+    estimation::TargetPredictorParams target_prediction;
     control::ControllerParams control;
     needle::NeedleParams needle = needle::NeedleParams::biopsy_23g();
     needle::TissueParams tissue = needle::TissueParams::gelatin_14_9();
@@ -79,6 +88,8 @@ class SteeringControllerNode : public runtime::Node {
   void check_inputs(runtime::Nanos now, std::string& invalid, std::string& missing) const;
   bool sync_model();
   void publish(runtime::Nanos now, const control::Vector8d& v, bool with_cycle, double cycle_time);
+  // p_0_target to steer to this cycle (the measurement or its prediction to now).
+  Eigen::Vector3d target_now(runtime::Nanos now);
 
   runtime::Context& ctx_;
   Params params_;
@@ -91,6 +102,8 @@ class SteeringControllerNode : public runtime::Node {
   std::string last_reason_;
 
   Latest<nsteer::imaging::Target> target_;
+  estimation::TargetPredictor predictor_;
+  bool compensating_ = false;  // the last cycle used a prediction
   Latest<nsteer::estimation::NeedleEstimate> estimate_;
   Latest<nsteer::actuation::RobotState> robot_;
   Latest<nsteer::actuation::NidState> nid_;
