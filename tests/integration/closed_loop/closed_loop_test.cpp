@@ -1,5 +1,6 @@
-// One full insertion of the simulated system in virtual time (method ③, moving gelatin, e5 off),
-// scored from sim/truth: the target centre must end within 1.5 mm of the tip axis.
+// One full insertion of the simulated system in virtual time — every real component with its sim
+// backend (method ③, moving gelatin, e5 off) — scored by insertion_runner from sim/truth: the
+// target centre must end within 1.5 mm of the tip axis (measured 0.43 mm).
 #include "closed_loop.hpp"
 
 #include <gtest/gtest.h>
@@ -15,8 +16,8 @@ ClosedLoopConfig short_insertion() {
   c.amplitude_mm = Eigen::Vector3d(15.0, 0.0, 7.0);
   c.v_tip = 4e-3;
   c.seed = 7;
-  // e5 (lateral-force task) off: 0.10 mm here; with e5 on the same insertion ends at 1.41 mm,
-  // too close to the 1.5 mm bound for a test (issue 6 note).
+  // e5 (lateral-force task) off: it trades targeting for a lower lateral force (with e5 on the
+  // same insertion ends 0.3–1.2 mm off depending on the seed); this test is about the loop.
   c.lateral_force_task = false;
   return c;
 }

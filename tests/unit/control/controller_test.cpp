@@ -36,6 +36,7 @@ TEST(SteeringController, InsertSolvesEveryTaskWithinLimits) {
   p.limits.max_insertion_acceleration = p.limits.max_roll_acceleration = 1e3;
   p.limits.max_roll_velocity = 100.0;
   p.limits.max_angular_velocity = 10.0;
+  p.lambda_force = 2.0;  // a rate the velocity box holds: this test is about the solve, not the limiter
   SteeringController c(p, model);
   Measurements m;
   m.p_0_target = Eigen::Vector3d(0.001, 0.002, 0.08);

@@ -48,6 +48,18 @@ const char* method_name(int method) {
   }
 }
 
+// Copies every key of `extra` into `into`, recursing into maps both have.
+void merge_into(YAML::Node into, const YAML::Node& extra) {
+  for (const auto& kv : extra) {
+    const std::string key = kv.first.as<std::string>();
+    if (kv.second.IsMap() && into[key].IsMap()) {
+      merge_into(into[key], kv.second);
+    } else {
+      into[key] = kv.second;
+    }
+  }
+}
+
 runtime::Node& add(runtime::SimExecutor& exec, const std::string& name, const std::string& component,
                    const std::string& backend, const YAML::Node& params) {
   runtime::ParamReader r(params, "<closed loop>", name);
@@ -55,6 +67,46 @@ runtime::Node& add(runtime::SimExecutor& exec, const std::string& name, const st
 }
 
 }  // namespace
+
+ExperimentOptions take_experiment_options(Args& args) {
+  ExperimentOptions o;
+  const std::string dc = take_option(args, "--delay-compensation", "on");
+  if (dc != "on" && dc != "off") throw UsageError("option --delay-compensation: expected on or off, got '" + dc + "'");
+  o.delay_compensation = dc == "on";
+  o.warmup_s = take_number(args, "--warmup", -1.0);
+  if (o.warmup_s < 0.0 && o.warmup_s != -1.0) throw UsageError("option --warmup must be >= 0");
+  while (true) {
+    const std::string kv = take_option(args, "--controller", "");
+    if (kv.empty()) break;
+    const auto eq = kv.find('=');
+    if (eq == std::string::npos || eq == 0 || eq + 1 == kv.size()) {
+      throw UsageError("option --controller: expected KEY=VALUE, got '" + kv + "'");
+    }
+    YAML::Node value;
+    try {
+      value = YAML::Load(kv.substr(eq + 1));
+    } catch (const YAML::Exception& e) {
+      throw UsageError("option --controller " + kv + ": the value is not YAML: " + e.what());
+    }
+    // Dotted keys walk into maps: limits.max_roll_velocity_radps=3.
+    YAML::Node at = o.controller_params;
+    std::string key = kv.substr(0, eq);
+    for (auto dot = key.find('.'); dot != std::string::npos; dot = key.find('.')) {
+      const std::string head = key.substr(0, dot);
+      if (!at[head].IsDefined() || !at[head].IsMap()) at[head] = YAML::Node(YAML::NodeType::Map);
+      at = at[head];
+      key = key.substr(dot + 1);
+    }
+    at[key] = value;
+  }
+  return o;
+}
+
+void ExperimentOptions::apply(ClosedLoopConfig& c) const {
+  c.controller_params = YAML::Clone(controller_params);
+  c.controller_params["delay_compensation"]["enabled"] = delay_compensation;
+  c.start_after_s = start_after(c.period_s);
+}
 
 std::string unreachable_reason(const ClosedLoopConfig& c) {
   const Eigen::Vector3d t = c.target_mm * 1e-3;
@@ -90,7 +142,12 @@ ClosedLoopResult run_closed_loop(const ClosedLoopConfig& c) {
   if (c.codecs) opt.codecs = &msgs::codecs();
   runtime::SimExecutor exec(opt);
 
-  const bool supported = c.method == 3;
+  // Every method starts from the same cell: the needle leaves the NID through the guide at its
+  // tip, 0.5 mm before the surface (sim_world "supported"). The methods differ only in what the
+  // controller does with the arm: ① free base, ② pivot about the insertion point, ③ NID tip held
+  // on the insertion point. (sim_world's "free" mode — needle clamped on the carriage, base
+  // moving — is not what nid_driver's needle_length_outside reports, so it is not used here.)
+  const bool supported = true;
   {
     YAML::Node p;
     p["phantom"] = c.phantom;
@@ -149,9 +206,7 @@ ClosedLoopResult run_closed_loop(const ClosedLoopConfig& c) {
     p["lateral_force_task"] = c.lateral_force_task;
     p["wrench_sign"] = -1.0;  // sensing/wrench: the needle's load on the NID (compensated sensor)
     p["tissue"] = nominal_tissue(c.phantom);
-    if (c.controller_params.IsMap()) {
-      for (const auto& kv : c.controller_params) p[kv.first.as<std::string>()] = kv.second;
-    }
+    if (c.controller_params.IsMap()) merge_into(p, c.controller_params);
     add(exec, "steering_controller", "steering_controller", "", p);
   }
 

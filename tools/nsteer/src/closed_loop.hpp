@@ -14,6 +14,7 @@
 #include <Eigen/Core>
 #include <yaml-cpp/yaml.h>
 
+#include <nsteer/cli/command.hpp>
 #include <nsteer/insertion_runner/insertion_runner_node.hpp>
 #include <nsteer/runtime/sim_executor.hpp>
 
@@ -45,6 +46,37 @@ struct ClosedLoopResult : insertion_runner::InsertionResult {
   double simulated_s = 0.0;  // virtual time simulated
   double wall_s = 0.0;       // wall-clock time spent
 };
+
+// Options shared by case2 and case3, taken out of args (UsageError naming the option):
+//   --controller KEY=VALUE   (repeatable) a steering_controller parameter, dotted keys for maps
+//                            (e.g. --controller lambda_force=20 --controller limits.max_roll_velocity_radps=3)
+//   --delay-compensation on|off   steering_controller's delay_compensation.enabled (default on)
+//   --warmup S               seconds of breathing before START (default: 1.6 periods with delay
+//                            compensation on, so the motion model is fitted; 1 s with it off)
+struct ExperimentOptions {
+  YAML::Node controller_params{YAML::NodeType::Map};
+  bool delay_compensation = true;
+  double warmup_s = -1.0;  // < 0: the default above
+  // The START time for a breathing period.
+  double start_after(double period_s) const {
+    if (warmup_s >= 0.0) return warmup_s;
+    return delay_compensation ? 1.6 * period_s + 1.0 : 1.0;
+  }
+  void apply(ClosedLoopConfig& c) const;
+};
+ExperimentOptions take_experiment_options(Args& args);
+
+// --realtime: the same trial over DDS processes (nsteer launch) in real time.
+struct RealtimeOptions {
+  std::string launch_template;  // launch_configs/sim_<phantom>.yaml (or --launch FILE)
+  int domain = -1;              // < 0: the template's
+};
+// launch_configs/sim_<phantom>.yaml of the build tree, an install or $NSTEER_SOURCE_DIR; empty when none.
+std::string default_realtime_template(const std::string& phantom);
+// Writes run_dir/launch.yaml, runs `nsteer launch` on it (log in run_dir/launch.log) and reads the
+// insertion_runner's result.json and trace. A run that leaves no result is not reached, with why.
+ClosedLoopResult run_realtime_trial(const ClosedLoopConfig& config, const RealtimeOptions& options,
+                                    const std::string& run_dir);
 
 // Empty when the target can be reached, else why not (behind the tip, outside the workspace).
 std::string unreachable_reason(const ClosedLoopConfig& config);

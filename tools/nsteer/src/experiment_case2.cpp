@@ -22,6 +22,7 @@ int case2_main(const Args& in) {
   const double period = take_number(args, "--period", 10.0);
   const double v_tip = take_number(args, "--v-tip", 2e-3);
   const bool no_e5 = take_flag(args, "--no-e5");
+  const ExperimentOptions options = take_experiment_options(args);
   reject_unknown_options(args);
   if (out.empty()) out = default_run_dir("case2");
   try {
@@ -34,6 +35,7 @@ int case2_main(const Args& in) {
   json.set("case", "case2");
   json.set("phantom", "gelatin");
   json.set("lateral_force_task", !no_e5);
+  json.set("delay_compensation", options.delay_compensation);
   Json list = Json::array();
   double sim_total = 0.0, wall_total = 0.0;
   std::vector<double> means[4], maxes[4];
@@ -48,6 +50,7 @@ int case2_main(const Args& in) {
       c.seed = static_cast<std::uint64_t>(k + 1 + seed * 10007);
       c.v_tip = v_tip;
       c.lateral_force_task = !no_e5;
+      options.apply(c);
       ClosedLoopResult r;
       try {
         r = run_closed_loop(c);
@@ -102,7 +105,8 @@ int case2_main(const Args& in) {
 }
 
 const ExperimentRegistrar reg{{"case2", "lateral force of the three steering methods (Table II)",
-                               "nsteer experiment case2 [--out DIR] [--seed S] [--period T] [--v-tip M_PER_S] [--no-e5]",
+                               "nsteer experiment case2 [--out DIR] [--seed S] [--period T] [--v-tip M_PER_S] [--no-e5] "
+                               "[--delay-compensation on|off] [--warmup S] [--controller KEY=VALUE]...",
                                &case2_main}};
 
 }  // namespace

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <sstream>
@@ -80,6 +81,11 @@ int case3_main(const Args& in) {
   const double seed = take_number(args, "--seed", 0);
   std::string out = take_option(args, "--out", "");
   const double v_tip = take_number(args, "--v-tip", 2e-3);
+  const ExperimentOptions options = take_experiment_options(args);
+  const bool realtime = take_flag(args, "--realtime");
+  RealtimeOptions rt;
+  rt.launch_template = take_option(args, "--launch", "");
+  rt.domain = static_cast<int>(take_number(args, "--domain", -1));
   reject_unknown_options(args);
   if (phantom != "gelatin" && phantom != "liver") {
     std::cerr << "nsteer experiment case3: unknown phantom '" << phantom << "' (known: gelatin, liver)\n";
@@ -92,7 +98,6 @@ int case3_main(const Args& in) {
     std::cerr << "nsteer experiment case3: " << e.what() << "\n";
     return 2;
   }
-  if (scenario.empty()) trials = table3(phantom);
   if (n_trials > 0) {
     const std::size_t n = static_cast<std::size_t>(n_trials);
     std::vector<Trial> more;
@@ -102,6 +107,14 @@ int case3_main(const Args& in) {
   }
   if (seed > 0) {
     for (auto& t : trials) t.seed += static_cast<std::uint64_t>(seed) * 10007;
+  }
+  if (realtime) {
+    if (rt.launch_template.empty()) rt.launch_template = default_realtime_template(phantom);
+    if (rt.launch_template.empty() || !std::filesystem::is_regular_file(rt.launch_template)) {
+      std::cerr << "nsteer experiment case3: --realtime needs launch_configs/sim_" << phantom
+                << ".yaml (not found next to this executable nor under $NSTEER_SOURCE_DIR; give --launch FILE)\n";
+      return 2;
+    }
   }
   if (out.empty()) out = default_run_dir("case3");
   try {
@@ -122,9 +135,10 @@ int case3_main(const Args& in) {
     c.seed = trials[i].seed;
     c.method = 3;
     c.v_tip = v_tip;
+    options.apply(c);
     ClosedLoopResult r;
     try {
-      r = run_closed_loop(c);
+      r = realtime ? run_realtime_trial(c, rt, out + "/trial" + std::to_string(i + 1)) : run_closed_loop(c);
     } catch (const std::exception& e) {
       r.reached = false;
       r.reason = std::string("could not run: ") + e.what();
@@ -154,11 +168,14 @@ int case3_main(const Args& in) {
   json.set("mean_error_mm", mean);
   json.set("std_error_mm", stddev);
   json.set("realtime_factor", wall_total > 0 ? sim_total / wall_total : 0.0);
-  json.set("delay_compensation", false);
+  json.set("delay_compensation", options.delay_compensation);
+  json.set("realtime", realtime);
   write_text_file(out + "/results.json", json.dump() + "\n");
 
   std::ostringstream md;
-  md << "# Case III (" << phantom << ", method 3, virtual time)\n\n"
+  md << "# Case III (" << phantom << ", method 3, " << (realtime ? "real time over DDS" : "virtual time")
+     << ", delay compensation "
+     << (options.delay_compensation ? "on" : "off") << ")\n\n"
      << "| # | Period T (s) | Target x (mm) | y (mm) | z (mm) | Error (mm) | Mean error (mm) |\n"
      << "|---|---|---|---|---|---|---|\n";
   char buf[256];
@@ -185,7 +202,8 @@ int case3_main(const Args& in) {
 
 const ExperimentRegistrar reg{{"case3", "steering in moving tissue, targeting error (Table III)",
                                "nsteer experiment case3 [--phantom gelatin|liver] [--scenario FILE] [--trials N] "
-                               "[--seed S] [--out DIR] [--v-tip M_PER_S]",
+                               "[--seed S] [--out DIR] [--v-tip M_PER_S] [--delay-compensation on|off] [--warmup S] "
+                               "[--controller KEY=VALUE]... [--realtime [--launch FILE] [--domain N]]",
                                &case3_main}};
 
 }  // namespace

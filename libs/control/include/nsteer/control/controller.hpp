@@ -40,8 +40,8 @@ struct ControllerParams {
   double v_retract = 2e-3;        // m/s, e1 speed when retracting (> 0)
   double lambda_theta = 1.0;      // 1/s, e2 gain
   double lambda_sigma = 2.0;      // 1/s, e3 gain
-  double lambda_force = 2.0;      // 1/s, e5 gain
-  double lambda_method = 1.0;     // 1/s, gain of the ② / ③ task
+  double lambda_force = 20.0;     // 1/s, e5 gain (closed-loop Case III: mean lateral force 12–22 mN at 20/s, 70–180 mN at 2/s)
+  double lambda_method = 5.0;     // 1/s, gain of the ② / ③ task (③ follows the moving insertion point)
   double e2_max_depth = 0.02;     // m, e2 dropped past this insertion depth
   bool lateral_force_task = true; // e5 on
   double sigma_min_distance = 1e-4;  // m, e3 dropped while the target is closer to the tip axis
