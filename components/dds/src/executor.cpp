@@ -251,6 +251,10 @@ class DdsExecutor::Impl {
     if (options_.domain < 0 || options_.domain > 232) {
       throw std::runtime_error("DDS domain " + std::to_string(options_.domain) + " out of range [0, 232]");
     }
+    // Before the participant exists: its discovery threads use Fast DDS's TypeObjectFactory,
+    // which is not safe against a concurrent registration (seen as a SIGSEGV in
+    // TypeObjectFactory::add_type_identifier during start-up of the 13-process system).
+    msgs::register_type_objects();
     participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(options_.domain), pqos);
     if (participant_ == nullptr) {
       throw std::runtime_error("Fast DDS could not create a participant on domain " +
@@ -278,7 +282,6 @@ class DdsExecutor::Impl {
         throw QosProfileError(file + ": no data_reader profile '" + name + "'");
       }
     }
-    msgs::register_type_objects();
   }
 
   ~Impl() { teardown(); }
@@ -307,6 +310,11 @@ class DdsExecutor::Impl {
     }
     if (!registered_types_.contains(type.name)) {
       fdds::TypeSupport support(type.make_type_support());
+      // Endpoints announce no TypeObject / TypeInformation: types match by name (as the raw
+      // participants of the tools do), and remote discovery never builds dynamic types from
+      // announced type objects on Fast DDS's listener threads (the racy path of the crash above).
+      support->auto_fill_type_object(false);
+      support->auto_fill_type_information(false);
       if (support.register_type(participant_) != ReturnCode_t::RETCODE_OK) {
         throw std::runtime_error("Fast DDS refused to register type " + type.name);
       }
