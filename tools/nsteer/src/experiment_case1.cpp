@@ -15,6 +15,7 @@
 #include <Eigen/Geometry>
 
 #include <nsteer/cli/experiment.hpp>
+#include <nsteer/estimation/target_predictor.hpp>
 #include <nsteer/msgs/eigen.hpp>
 #include <nsteer/msgs/types.hpp>
 #include <nsteer/runtime/sim_executor.hpp>
@@ -52,6 +53,8 @@ struct Sample {
   double t_stamp, t_receive;
   bool valid;
   Eigen::Vector3d p_0_tracked, p_0_true_at_stamp, p_0_true_at_receive;
+  bool compensated = false;         // the online prediction to the reception time was trusted
+  Eigen::Vector3d p_0_predicted;    // estimation::TargetPredictor at t_receive (delay compensation)
 };
 
 struct Trial {
@@ -122,6 +125,9 @@ Trial run_trial(const TableTarget& target, const std::string& phantom, std::uint
   });
   Trial trial;
   std::vector<imaging::UsImage> images;
+  // Online delay compensation as steering_controller does it: every valid target into the
+  // predictor, predicted to the moment it is received.
+  estimation::TargetPredictor predictor;
   world.subscribe<imaging::UsImage>("imaging/us_image", Qos::image, [&](const imaging::UsImage& m) {
     if (images.size() < 40) images.push_back(m);
   });
@@ -133,6 +139,10 @@ Trial run_trial(const TableTarget& target, const std::string& phantom, std::uint
     s.p_0_tracked = msgs::to_eigen(m.p_0_target());
     s.p_0_true_at_stamp = p_0_true(s.t_stamp);
     s.p_0_true_at_receive = p_0_true(s.t_receive);
+    if (s.valid) predictor.add(s.t_stamp, s.p_0_tracked);
+    const estimation::TargetPrediction pred = predictor.predict(s.t_receive);
+    s.compensated = s.valid && pred.compensated;
+    s.p_0_predicted = pred.p_0_target;
     trial.samples.push_back(s);
     if (trial.frame.data().empty() && m.valid() && s.t_stamp > 0.3 * period)
       for (const auto& im : images)
@@ -200,7 +210,7 @@ int case1_main(const Args& in) {
       std::cerr << "nsteer experiment case1: target " << k + 1 << ": " << e.what() << "\n";
       return 1;
     }
-    std::vector<double> errors, raw, latency;
+    std::vector<double> errors, raw, latency, predicted;
     std::size_t invalid = 0;
     for (const auto& s : trial.samples) {
       if (!s.valid) {
@@ -210,6 +220,7 @@ int case1_main(const Args& in) {
       errors.push_back((s.p_0_tracked - s.p_0_true_at_stamp).norm() * 1e3);
       raw.push_back((s.p_0_tracked - s.p_0_true_at_receive).norm() * 1e3);
       latency.push_back(s.t_receive - s.t_stamp);
+      if (s.compensated) predicted.push_back((s.p_0_predicted - s.p_0_true_at_receive).norm() * 1e3);
     }
     all_errors.insert(all_errors.end(), errors.begin(), errors.end());
     Json t = Json::object();
@@ -221,6 +232,10 @@ int case1_main(const Args& in) {
     t.set("error_mm_std", stddev(errors));
     t.set("latency_s", mean(latency));
     t.set("raw_error_mm_mean", mean(raw));
+    // Online-predicted error: |prediction to the reception time − true position then|, over the
+    // frames after the predictor's warm-up (predicted_frames of them).
+    t.set("predicted_error_mm_mean", mean(predicted));
+    t.set("predicted_frames", static_cast<double>(predicted.size()));
     t.set("frames", static_cast<double>(trial.samples.size()));
     t.set("frames_invalid", static_cast<double>(invalid));
     trials.push(t);
@@ -228,8 +243,10 @@ int case1_main(const Args& in) {
     row << "| " << k + 1 << " | " << fmt(tt.p_probe_mm.x()) << " | " << fmt(tt.p_probe_mm.y()) << " | " << fmt(tt.p_probe_mm.z())
         << " | " << fmt(tt.diameter_mm, 0) << " | " << fmt(mean(errors)) << " ± " << fmt(stddev(errors)) << " |";
     rows.push_back(row.str());
-    std::printf("target %d: error %.2f ± %.2f mm (raw %.2f mm), latency %.3f s, %zu frames, %zu invalid\n", k + 1,
-                mean(errors), stddev(errors), mean(raw), mean(latency), trial.samples.size(), invalid);
+    std::printf("target %d: error %.2f ± %.2f mm (raw %.2f mm, online-predicted %.2f mm over %zu frames), latency %.3f s, "
+                "%zu frames, %zu invalid\n",
+                k + 1, mean(errors), stddev(errors), mean(raw), mean(predicted), predicted.size(), mean(latency),
+                trial.samples.size(), invalid);
     if (k == 0) first = trial;
   }
   json.set("trials", trials);
