@@ -141,6 +141,7 @@ void InsertionRunnerNode::tick() {
 
 void InsertionRunnerNode::on_status(const nsteer::control::ControllerStatus& s) {
   if (t_start_ < 0 || result_.finished) return;
+  if (std::isfinite(s.lateral_distance())) last_lateral_distance_ = s.lateral_distance();
   if (phase_ && *phase_ == s.phase()) return;
   phase_ = s.phase();
   std::string line = fixed(since_start(), 2) + " s: " + phase_name(s.phase());
@@ -161,6 +162,7 @@ void InsertionRunnerNode::finish(bool reached, std::string reason) {
   result_.duration_s = since_start();
   result_.scored = truth_.has_value();
   if (truth_) result_.error_mm = targeting_error(*truth_) * 1e3;
+  result_.controller_lateral_distance_mm = last_lateral_distance_ * 1e3;
   if (f_n_ > 0) {
     result_.mean_lateral_force_mN = f_sum_ / static_cast<double>(f_n_) * 1e3;
     result_.max_lateral_force_mN = f_max_ * 1e3;
@@ -195,6 +197,7 @@ void InsertionRunnerNode::write_run_dir() const {
   o.emplace_back("reached", schema::Json::boolean(r.reached));
   o.emplace_back("reason", schema::Json::string(r.reason));
   o.emplace_back("error_mm", number_or_null(r.error_mm));
+  o.emplace_back("controller_lateral_distance_mm", number_or_null(r.controller_lateral_distance_mm));
   o.emplace_back("mean_lateral_force_mN", number_or_null(r.mean_lateral_force_mN));
   o.emplace_back("max_lateral_force_mN", number_or_null(r.max_lateral_force_mN));
   o.emplace_back("duration_s", schema::Json::real(r.duration_s));

@@ -134,6 +134,16 @@ SteeringControllerNode::Params SteeringControllerNode::Params::load(runtime::Par
     }
   }
   {
+    runtime::ParamReader t = r.child("tip_correction");
+    p.tip_correction = t.optional("enabled", p.tip_correction, "",
+                                  "correct the model's tip across its axis with the EM tip (sensing/tip_pose)");
+    p.tip_correction_time_constant = t.optional("time_constant_s", p.tip_correction_time_constant, "s",
+                                                "low-pass of EM tip − model tip", Range{0.01, 60.0});
+    p.tip_correction_max = t.optional("max_m", p.tip_correction_max, "m",
+                                      "larger EM − model differences are rejected", Range{1e-4, 0.05});
+    t.finish();
+  }
+  {
     runtime::ParamReader n = r.child("needle");
     p.needle = needle::load_needle(n);
     runtime::ParamReader t = r.child("tissue");
@@ -201,6 +211,10 @@ SteeringControllerNode::SteeringControllerNode(runtime::Context& ctx, const Para
     wrench_.invalid = m.valid() && !msgs::is_finite(m.force()) ? "sensing/wrench: non-finite force" : "";
     wrench_.msg = m;
   });
+  if (params_.tip_correction) {
+    ctx.subscribe<nsteer::sensing::TipPose>("sensing/tip_pose", runtime::Qos::sensor,
+                                            [this](const nsteer::sensing::TipPose& m) { on_tip_pose(m); });
+  }
   ctx.subscribe<nsteer::system::Command>("system/command", runtime::Qos::command,
                                          [this](const nsteer::system::Command& c) { on_command(c); });
   ctx.every(runtime::from_seconds(1.0 / params_.rate), [this] { tick(); });
@@ -287,7 +301,9 @@ void SteeringControllerNode::tick() {
 
   control::Measurements meas;
   if (target_.msg && target_.msg->valid() && target_.invalid.empty()) {
-    meas.p_0_target = target_now(now);
+    // The model steers its tip axis to the target; where the EM tip says the true tip is off
+    // the model's, aim the model at the target shifted back by that offset.
+    meas.p_0_target = target_now(now) - (params_.tip_correction ? tip_offset_0_ : Eigen::Vector3d::Zero());
   } else {
     meas.p_0_target = model_.view().X_0_tip * Eigen::Vector3d(0.0, 0.0, 1.0);  // unused: no targeting then
   }
@@ -332,6 +348,36 @@ void SteeringControllerNode::tick() {
   // Computation time (diagnostic only; the control itself reads time from ctx_.now()).
   const double cycle_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   publish(now, v, cycled && cycle_.ok, cycle_time);
+}
+
+void SteeringControllerNode::on_tip_pose(const nsteer::sensing::TipPose& m) {
+  if (!m.valid() || !msgs::is_finite(m.p_0_tip())) return;
+  const ControllerPhase ph = machine_.phase();
+  // Only while the needle is in the tissue and steered: outside, there is nothing to correct.
+  if (model_.view().depth <= 0.0 || ph == ControllerPhase::idle || ph == ControllerPhase::fault) {
+    tip_offset_0_.setZero();
+    tip_offset_stamp_ = -1;
+    return;
+  }
+  const Eigen::Isometry3d& X_0_tip = model_.view().X_0_tip;
+  const Eigen::Vector3d z = X_0_tip.linear().col(2);
+  Eigen::Vector3d d = msgs::to_eigen(m.p_0_tip()) - X_0_tip.translation();
+  d -= d.dot(z) * z;  // across the axis only: along it, the EM stamp lag would dominate
+  if (!d.allFinite() || d.norm() > params_.tip_correction_max) {
+    if (tip_rejected_++ % 100 == 0) {
+      ctx_.event(runtime::Severity::warn, "tip correction: EM tip " + std::to_string(d.norm() * 1e3) +
+                                              " mm from the model's, above tip_correction.max_m; ignored");
+    }
+    return;
+  }
+  const runtime::Nanos stamp = m.stamp();
+  if (tip_offset_stamp_ < 0) {
+    tip_offset_0_ = d;
+  } else if (stamp > tip_offset_stamp_) {
+    const double a = std::min(1.0, runtime::to_seconds(stamp - tip_offset_stamp_) / params_.tip_correction_time_constant);
+    tip_offset_0_ += a * (d - tip_offset_0_);
+  }
+  tip_offset_stamp_ = std::max(tip_offset_stamp_, stamp);
 }
 
 Eigen::Vector3d SteeringControllerNode::target_now(runtime::Nanos now) {

@@ -60,6 +60,9 @@ class World {
   Eigen::Vector3d breathing_b_0 = Eigen::Vector3d::Zero();
   double breathing_period = 5.0;
   double target_latency = 0.0;
+  // sensing/tip_pose at 20 Hz: the true tip plus em_bias_0 (F0), when publish_tip.
+  bool publish_tip = false;
+  Eigen::Vector3d em_bias_0 = Eigen::Vector3d::Zero();
   // Error of the target the controller steers to (rebuilt from control/status z_t, σ and the
   // lateral distance, tip frame) against the true present target, from score_from while inserting.
   double score_from = 0.0;
@@ -85,6 +88,7 @@ class World {
     wrench_ = ctx_.writer<sensing::Wrench>("sensing/wrench", runtime::Qos::sensor);
     estimate_ = ctx_.writer<estimation::NeedleEstimate>("estimation/needle", runtime::Qos::state);
     target_ = ctx_.writer<imaging::Target>("imaging/target", runtime::Qos::state);
+    tip_ = ctx_.writer<sensing::TipPose>("sensing/tip_pose", runtime::Qos::sensor);
     command_ = ctx_.writer<nsteer::system::Command>("system/command", runtime::Qos::command);
     ctx_.subscribe<nsteer::control::RobotTwist>("control/robot_twist", runtime::Qos::command,
                                                 [this](const nsteer::control::RobotTwist& m) {
@@ -187,6 +191,14 @@ class World {
     }
   }
   void slow() {
+    if (publish_tip) {
+      sensing::TipPose t;
+      t.stamp(ctx_.now());
+      t.valid(true);
+      t.p_0_tip(msgs::to_msg(Eigen::Vector3d(truth_.view().X_0_tip.translation() + em_bias_0)));
+      t.z_0_tip(msgs::to_msg(Eigen::Vector3d(truth_.view().X_0_tip.linear().col(2))));
+      tip_.write(t);
+    }
     if (!publish_estimate) return;
     estimation::NeedleEstimate e;
     e.stamp(ctx_.now());
@@ -230,6 +242,7 @@ class World {
   runtime::Writer<sensing::Wrench> wrench_;
   runtime::Writer<estimation::NeedleEstimate> estimate_;
   runtime::Writer<imaging::Target> target_;
+  runtime::Writer<sensing::TipPose> tip_;
   runtime::Writer<nsteer::system::Command> command_;
   std::optional<nsteer::control::RobotTwist> twist_;
   std::optional<nsteer::control::NidCommand> nid_cmd_;
@@ -263,7 +276,8 @@ TEST(SteeringController, DeclaredTopicsMatchTheReadme) {
     (d.direction == runtime::Direction::read ? reads : writes).insert(d.topic);
   }
   EXPECT_EQ(reads, (std::set<std::string>{"imaging/target", "estimation/needle", "actuation/robot_state",
-                                          "actuation/nid_state", "sensing/wrench", "system/command"}));
+                                          "actuation/nid_state", "sensing/wrench", "sensing/tip_pose",
+                                          "system/command"}));
   EXPECT_EQ(writes, (std::set<std::string>{"control/robot_twist", "control/nid_command", "control/status"}));
   const char* root = std::getenv("NSTEER_SOURCE_DIR");
   ASSERT_NE(root, nullptr) << "NSTEER_SOURCE_DIR not set (run through ctest)";
@@ -274,6 +288,31 @@ TEST(SteeringController, DeclaredTopicsMatchTheReadme) {
   for (const runtime::TopicDecl& d : rig.ctx.declared()) {
     EXPECT_NE(text.str().find("`" + d.topic + "`"), std::string::npos) << d.topic << " missing from README.md";
   }
+}
+
+// The EM tip correction: the controller aims the tip the EM tracker measures, not its model's.
+// With the EM reporting the tip 1 mm off the true one across the axis, the controller brings
+// the *reported* tip axis to the target, so the true axis ends ~1 mm away; without the
+// correction it ignores the EM and the true error stays as in StartInsertsToTheTargetAndStops.
+TEST(SteeringController, TipCorrectionSteersTheEmMeasuredTip) {
+  auto run = [](bool correction) {
+    Node::Params p = test_params();
+    p.tip_correction = correction;
+    Rig rig(p);
+    rig.world.publish_tip = true;
+    rig.world.em_bias_0 = rig.world.truth().view().X_0_tip.linear().col(0) * 1e-3;  // 1 mm along tip x
+    rig.exec.run_for(from_seconds(0.2));
+    rig.world.command(nsteer::system::CommandKind::COMMAND_START);
+    EXPECT_TRUE(rig.run_until_phase(Phase::PHASE_REACHED, 20.0)) << rig.world.status.reason();
+    return std::pair{rig.world.lateral_error(), rig.world.status.lateral_distance()};
+  };
+  const auto [with_true, with_belief] = run(true);
+  const auto [without_true, without_belief] = run(false);
+  std::printf("tip correction: true lateral error %.3f mm with (controller believes %.3f mm), %.3f mm without\n",
+              with_true * 1e3, with_belief * 1e3, without_true * 1e3);
+  EXPECT_NEAR(with_true, 1e-3, 0.4e-3);  // the biased EM tip was steered onto the target
+  EXPECT_LT(with_belief, 0.5e-3);
+  EXPECT_LT(without_true, 0.5e-3);       // the EM is not used
 }
 
 TEST(SteeringController, NothingMovesBeforeStart) {

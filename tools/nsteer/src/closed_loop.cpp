@@ -244,6 +244,7 @@ Json trial_json(const Eigen::Vector3d& target_mm, double period_s, const ClosedL
   t.set("target_mm", target);
   t.set("period_s", period_s);
   t.set("error_mm", r.error_mm);
+  t.set("controller_lateral_distance_mm", r.controller_lateral_distance_mm);
   t.set("mean_lateral_force_mN", r.mean_lateral_force_mN);
   t.set("max_lateral_force_mN", r.max_lateral_force_mN);
   t.set("duration_s", r.duration_s);

@@ -145,9 +145,10 @@ int case3_main(const Args& in) {
     }
     sim_total += r.simulated_s;
     wall_total += r.wall_s;
-    std::printf("trial %zu: target [%.1f %.1f %.1f] mm T %.0f s: %s, error %.2f mm, mean |f_lat| %.1f mN (%s)\n", i + 1,
-                c.target_mm.x(), c.target_mm.y(), c.target_mm.z(), c.period_s, r.reached ? "reached" : "NOT reached",
-                r.error_mm, r.mean_lateral_force_mN, r.reason.c_str());
+    std::printf("trial %zu: target [%.1f %.1f %.1f] mm T %.0f s: %s, error %.2f mm (controller's own estimate %.2f mm), "
+                "mean |f_lat| %.1f mN (%s)\n",
+                i + 1, c.target_mm.x(), c.target_mm.y(), c.target_mm.z(), c.period_s, r.reached ? "reached" : "NOT reached",
+                r.error_mm, r.controller_lateral_distance_mm, r.mean_lateral_force_mN, r.reason.c_str());
     std::fflush(stdout);
     write_trace(out + "/trial" + std::to_string(i + 1) + ".dat", r);
     results.push_back(std::move(r));

@@ -188,6 +188,7 @@ ClosedLoopResult run_realtime_trial(const ClosedLoopConfig& c, const RealtimeOpt
   res.error_mm = number(j, "error_mm");
   res.scored = std::isfinite(res.error_mm);
   res.mean_lateral_force_mN = number(j, "mean_lateral_force_mN");
+  res.controller_lateral_distance_mm = number(j, "controller_lateral_distance_mm");
   res.max_lateral_force_mN = number(j, "max_lateral_force_mN");
   res.duration_s = number(j, "duration_s");
   if (const schema::Json* ph = j.find("phases")) {

@@ -45,6 +45,10 @@ struct InsertionResult {
   double error_mm = std::numeric_limits<double>::quiet_NaN();  // target centre to tip axis at the end
   double mean_lateral_force_mN = std::numeric_limits<double>::quiet_NaN();
   double max_lateral_force_mN = std::numeric_limits<double>::quiet_NaN();
+  // What the controller believed at the end (control/status, its own model and target): the
+  // lateral distance of the target to its tip axis. Next to error_mm it tells a controller
+  // that did not converge from a model that is wrong about the needle.
+  double controller_lateral_distance_mm = std::numeric_limits<double>::quiet_NaN();
   double duration_s = 0.0;  // START to the end
   std::vector<TraceSample> trace;     // trace_rate_hz
   std::vector<std::string> phases;    // "t s: PHASE (reason)" at each phase change
@@ -89,6 +93,7 @@ class InsertionRunnerNode : public runtime::Node {
   std::optional<nsteer::sim::SimTruth> truth_;
   std::optional<Eigen::Vector3d> tracked_;
   std::optional<nsteer::control::Phase> phase_;
+  double last_lateral_distance_ = std::numeric_limits<double>::quiet_NaN();  // m, control/status
   double f_sum_ = 0.0;
   double f_max_ = 0.0;
   long f_n_ = 0;

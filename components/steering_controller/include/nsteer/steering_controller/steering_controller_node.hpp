@@ -59,6 +59,11 @@ class SteeringControllerNode : public runtime::Node {
     bool use_measured_force = true;    // e5 rate from sensing/wrench (else from the model)
     double wrench_sign = -1.0;         // +1: sensing/wrench is the force on the needle; -1: on the sensor (as needle_estimator)
     bool delay_compensation = true;    // steer to imaging/target predicted to the present (libs/estimation)
+    // EM tip correction: the model's tip is corrected across the tip axis by the low-passed
+    // difference between the EM-measured tip (sensing/tip_pose) and the model's tip.
+    bool tip_correction = true;
+    double tip_correction_time_constant = 1.0;  // s, first-order low-pass of the difference
+    double tip_correction_max = 5e-3;           // m, larger differences are rejected (event)
     estimation::TargetPredictorParams target_prediction;
     control::ControllerParams control;
     needle::NeedleParams needle = needle::NeedleParams::biopsy_23g();
@@ -104,6 +109,10 @@ class SteeringControllerNode : public runtime::Node {
   Latest<nsteer::imaging::Target> target_;
   estimation::TargetPredictor predictor_;
   bool compensating_ = false;  // the last cycle used a prediction
+  void on_tip_pose(const nsteer::sensing::TipPose& m);
+  Eigen::Vector3d tip_offset_0_ = Eigen::Vector3d::Zero();  // m, F0: EM tip − model tip, across the tip axis
+  runtime::Nanos tip_offset_stamp_ = -1;
+  long tip_rejected_ = 0;
   Latest<nsteer::estimation::NeedleEstimate> estimate_;
   Latest<nsteer::actuation::RobotState> robot_;
   Latest<nsteer::actuation::NidState> nid_;
