@@ -32,6 +32,7 @@
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
+#include <nsteer/dds/discovery_server.hpp>
 #include <nsteer/msgs/types.hpp>
 #include <nsteer/runtime/qos.hpp>
 #include <nsteer/runtime/time.hpp>
@@ -247,10 +248,20 @@ class DdsExecutor::Impl {
         ReturnCode_t::RETCODE_OK) {
       throw QosProfileError(file + ": no participant profile '" + options_.participant_profile + "'");
     }
+    try {
+      apply_discovery_server(pqos, options_.participant_profile, options_.discovery_server);
+    } catch (const std::invalid_argument& e) {
+      throw QosProfileError(file + ": " + e.what());
+    }
     if (!options_.process.empty()) pqos.name(options_.process);
     if (options_.domain < 0 || options_.domain > 232) {
       throw std::runtime_error("DDS domain " + std::to_string(options_.domain) + " out of range [0, 232]");
     }
+    // Type objects go into Fast DDS's process-wide factory before the participant exists: its
+    // discovery threads read that factory as soon as remote endpoints announce their types, and
+    // filling it concurrently crashed processes (segfault in TypeIdentifier::_d(), seen when 13
+    // processes discover each other at once in tests/distributed).
+    msgs::register_type_objects();
     participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(options_.domain), pqos);
     if (participant_ == nullptr) {
       throw std::runtime_error("Fast DDS could not create a participant on domain " +
@@ -278,7 +289,6 @@ class DdsExecutor::Impl {
         throw QosProfileError(file + ": no data_reader profile '" + name + "'");
       }
     }
-    msgs::register_type_objects();
   }
 
   ~Impl() { teardown(); }

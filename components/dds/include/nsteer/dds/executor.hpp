@@ -47,6 +47,9 @@ struct ExecutorOptions {
   int domain = 0;
   std::string qos_file;                         // Fast DDS XML profiles, e.g. deploy/qos/nsteer.xml
   std::string participant_profile = "default";  // "default" (shared memory + UDP) or "udp_only"
+  // "ADDRESS:PORT" of the discovery server for a discovery_client profile; empty:
+  // $NSTEER_DISCOVERY_SERVER, else the profile's own list (nsteer/dds/discovery_server.hpp).
+  std::string discovery_server;
   std::string host;                             // launch-file host name; fills NodeInfo::host when empty
   std::string process;                          // participant name (launch-file process name)
   bool handle_signals = true;                   // run() stops on SIGINT / SIGTERM
