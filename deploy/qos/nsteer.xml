@@ -56,6 +56,79 @@
       </rtps>
     </participant>
 
+    <!-- Discovery-server client, UDPv4 only, no multicast: every node of a deployment whose
+         network has no multicast. Discovery goes through `fastdds discovery -i 0` (deploy/README.md);
+         a client learns only the endpoints that match its own. -->
+    <participant profile_name="discovery_client">
+      <rtps>
+        <builtin>
+          <discovery_config>
+            <discoveryProtocol>CLIENT</discoveryProtocol>
+            <discoveryServersList>
+              <!-- The prefix of `fastdds discovery -i 0`. The locator is a placeholder: the
+                   launch file's discovery_server (or $NSTEER_DISCOVERY_SERVER) replaces it. -->
+              <RemoteServer prefix="44.53.00.5f.45.50.52.4f.53.49.4d.41">
+                <metatrafficUnicastLocatorList>
+                  <locator>
+                    <udpv4>
+                      <address>127.0.0.1</address>
+                      <port>11811</port>
+                    </udpv4>
+                  </locator>
+                </metatrafficUnicastLocatorList>
+              </RemoteServer>
+            </discoveryServersList>
+            <leaseDuration>
+              <sec>3</sec>
+            </leaseDuration>
+            <leaseAnnouncement>
+              <sec>1</sec>
+            </leaseAnnouncement>
+          </discovery_config>
+        </builtin>
+        <userTransports>
+          <transport_id>nsteer_udpv4</transport_id>
+        </userTransports>
+        <useBuiltinTransports>false</useBuiltinTransports>
+      </rtps>
+    </participant>
+
+    <!-- Discovery-server SUPER_CLIENT: learns every endpoint of the domain, for tools that must
+         see every topic (recorder, nsteer topic, the console). -->
+    <participant profile_name="discovery_super_client">
+      <rtps>
+        <builtin>
+          <discovery_config>
+            <discoveryProtocol>SUPER_CLIENT</discoveryProtocol>
+            <discoveryServersList>
+              <!-- The prefix of `fastdds discovery -i 0`. The locator is a placeholder: the
+                   launch file's discovery_server (or $NSTEER_DISCOVERY_SERVER) replaces it. -->
+              <RemoteServer prefix="44.53.00.5f.45.50.52.4f.53.49.4d.41">
+                <metatrafficUnicastLocatorList>
+                  <locator>
+                    <udpv4>
+                      <address>127.0.0.1</address>
+                      <port>11811</port>
+                    </udpv4>
+                  </locator>
+                </metatrafficUnicastLocatorList>
+              </RemoteServer>
+            </discoveryServersList>
+            <leaseDuration>
+              <sec>3</sec>
+            </leaseDuration>
+            <leaseAnnouncement>
+              <sec>1</sec>
+            </leaseAnnouncement>
+          </discovery_config>
+        </builtin>
+        <userTransports>
+          <transport_id>nsteer_udpv4</transport_id>
+        </userTransports>
+        <useBuiltinTransports>false</useBuiltinTransports>
+      </rtps>
+    </participant>
+
     <!-- sensor: high-rate measurements; the newest one matters, a lost one is replaced by the next. -->
     <data_writer profile_name="sensor">
       <topic>

@@ -72,6 +72,7 @@ int run_process(const std::string& launch_file, const std::string& process, std:
   options.domain = domain.value_or(spec.domain);
   options.qos_file = spec.qos_file;
   options.participant_profile = spec.qos_profile;
+  if (spec.discovery_server) options.discovery_server = spec.discovery_server->locator();
   options.host = proc->host;
   options.process = proc->name;
   try {

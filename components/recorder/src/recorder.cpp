@@ -14,6 +14,7 @@
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
 #include <nsteer/dds/discovery.hpp>
+#include <nsteer/dds/discovery_server.hpp>
 #include <nsteer/dds/raw_type.hpp>
 
 namespace nsteer::recorder {
@@ -51,6 +52,7 @@ class Recorder::Dds {
       if (factory->get_participant_qos_from_profile(o.participant_profile, qos) != ReturnCode_t::RETCODE_OK) {
         throw std::runtime_error(o.qos_file + ": no participant profile '" + o.participant_profile + "'");
       }
+      dds::apply_discovery_server(qos, o.participant_profile, "");  // $NSTEER_DISCOVERY_SERVER, from nsteer launch
     } else {
       factory->get_default_participant_qos(qos);
     }

@@ -94,6 +94,23 @@ LaunchSpec load_launch_file(const std::string& path) {
     spec.hosts.push_back(h);
   }
 
+  YAML::Node ds = top.raw("discovery_server");
+  if (ds.IsDefined() && !ds.IsNull()) {
+    ParamReader dr(ds, path, "discovery_server");
+    DiscoveryServerSpec d;
+    d.where = dr.where();
+    d.host = dr.required<std::string>("host", "", "host running `fastdds discovery`");
+    const HostSpec* h = nullptr;
+    for (const auto& candidate : spec.hosts) {
+      if (candidate.name == d.host) h = &candidate;
+    }
+    if (h == nullptr) throw ConfigError(dr.where("host") + ": 'discovery_server.host': unknown host '" + d.host + "'");
+    d.address = h->address;
+    d.port = dr.optional<int>("port", d.port, "", "UDP port of the server (fastdds discovery -p)", Range{1, 65535});
+    dr.finish();
+    spec.discovery_server = d;
+  }
+
   std::set<std::string> process_names;
   std::set<std::string> node_names;
   top.raw("processes");

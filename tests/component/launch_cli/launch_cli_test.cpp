@@ -3,8 +3,12 @@
 // within 2 s, a dying process makes the launcher stop the rest and exit non-zero naming it, and
 // bad launch files exit 2 naming file:line before anything starts.
 #include <signal.h>
+#include <unistd.h>
 
 #include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
 #include <regex>
 #include <thread>
 
@@ -88,6 +92,97 @@ TEST(LaunchCli, ADyingProcessStopsTheOthersAndIsNamed) {
   ASSERT_TRUE(code.has_value());
   EXPECT_NE(*code, 0);
   EXPECT_NE(launcher.err().find("process 'phantom' was killed by signal"), std::string::npos) << launcher.err();
+}
+
+// The smoke pipeline as discovery-server clients of a server on 127.0.0.1:port.
+std::string discovery_server_smoke(int domain, int port) {
+  return "domain: " + std::to_string(domain) + "\nqos_file: " + source_path("deploy/qos/nsteer.xml") +
+         "\nqos_profile: discovery_client\n"
+         "hosts:\n  local: {address: 127.0.0.1}\n"
+         "discovery_server: {host: local, port: " + std::to_string(port) + "}\n"
+         "processes:\n"
+         "  - {name: phantom, host: local, nodes: [{name: phantom_motion, component: phantom_motion, backend: sim}]}\n";
+}
+
+int free_udp_port() { return 20000 + ::getpid() % 20000; }  // per test process; nothing listens there
+
+TEST(LaunchCli, AnUnreachableDiscoveryServerIsOneClearErrorAndNothingStarts) {
+  const int port = free_udp_port();
+  auto file = TempLaunchFile::from_text(discovery_server_smoke(unique_domain(), port));
+  ChildProcess launcher(bin_path("nsteer"), launch_args(file, {"--discovery-timeout", "1"}), ProcessOptions::quiet());
+  const auto code = launcher.wait_for_exit(15s);
+  ASSERT_TRUE(code.has_value());
+  EXPECT_EQ(*code, 1) << launcher.out() << launcher.err();
+  EXPECT_NE(launcher.err().find("discovery server 127.0.0.1:" + std::to_string(port) +
+                                " (host 'local'"),
+            std::string::npos)
+      << launcher.err();
+  EXPECT_NE(launcher.err().find("did not answer within 1.0 s; nothing was started"), std::string::npos)
+      << launcher.err();
+  EXPECT_EQ(launcher.out().find("started '"), std::string::npos) << launcher.out();
+}
+
+TEST(LaunchCli, AReachableDiscoveryServerIsCheckedAndTheProcessesRunAsItsClients) {
+  const int port = free_udp_port() + 1;
+  // The server binary itself: `fastdds discovery` is a Python wrapper whose child would outlive
+  // a signal to the wrapper (and keep the output pipe open).
+  ChildProcess server("/usr/bin/fast-discovery-server",
+                      {"-i", "0", "-l", "127.0.0.1", "-p", std::to_string(port)});
+  auto file = TempLaunchFile::from_text(discovery_server_smoke(unique_domain(), port));
+  ChildProcess launcher(bin_path("nsteer"), launch_args(file, {"--duration", "2"}));
+  const auto code = launcher.wait_for_exit(20s);
+  ASSERT_TRUE(code.has_value());
+  EXPECT_EQ(*code, 0) << launcher.out() << launcher.err();
+  EXPECT_NE(launcher.out().find("discovery server 127.0.0.1:" + std::to_string(port) + " (host 'local') answered"),
+            std::string::npos)
+      << launcher.out();
+  EXPECT_NE(launcher.out().find("(discovery_client)"), std::string::npos) << launcher.out();
+  server.terminate(2000ms);
+}
+
+TEST(LaunchCli, ADiscoveryServerWithASimpleDiscoveryProfileIsRejected) {
+  std::string text = discovery_server_smoke(unique_domain(), free_udp_port());
+  text.replace(text.find("discovery_client"), std::string("discovery_client").size(), "udp_only");
+  auto file = TempLaunchFile::from_text(text);
+  ChildProcess launcher(bin_path("nsteer"), launch_args(file, {}), ProcessOptions::quiet());
+  const auto code = launcher.wait_for_exit(15s);
+  ASSERT_TRUE(code.has_value());
+  EXPECT_EQ(*code, 1) << launcher.out() << launcher.err();
+  EXPECT_NE(launcher.err().find("participant profile 'udp_only' uses simple (multicast) discovery"), std::string::npos)
+      << launcher.err();
+}
+
+// The lab's files: every host's share passes the whole check (components, backends, every
+// parameter) and the three shares together are the whole file, each process on its host.
+TEST(LaunchCli, TheThreeHostFilesSplitIntoValidSharesPerHost) {
+  const std::map<std::string, std::set<std::string>> expected = {
+      {"us_pc", {"imager", "tracker"}},
+      {"rpi", {"nid"}},
+  };
+  for (const std::string name : {"launch_configs/sim_three_hosts.yaml", "launch_configs/lab.yaml"}) {
+    std::set<std::string> all;
+    for (const std::string host : {"us_pc", "cell_pc", "rpi"}) {
+      ChildProcess dry(bin_path("nsteer"), {"launch", source_path(name), "--host", host, "--dry-run"},
+                       ProcessOptions::quiet());
+      ASSERT_EQ(dry.wait_for_exit(10s), std::optional<int>(0)) << name << " " << host << "\n" << dry.err();
+      std::set<std::string> mine;
+      std::istringstream lines(dry.out());
+      for (std::string line; std::getline(lines, line);) {
+        const auto colon = line.find(':');
+        if (colon != std::string::npos) mine.insert(line.substr(0, colon));
+      }
+      if (expected.contains(host)) {
+        EXPECT_EQ(mine, expected.at(host)) << name << " " << host;
+      }
+      for (const auto& p : mine) EXPECT_TRUE(all.insert(p).second) << p << " on two hosts in " << name;
+    }
+    EXPECT_GE(all.size(), 12u) << name;
+  }
+  ChildProcess unknown(bin_path("nsteer"), {"launch", source_path("launch_configs/lab.yaml"), "--host", "laptop"},
+                       ProcessOptions::quiet());
+  EXPECT_EQ(unknown.wait_for_exit(10s), std::optional<int>(2));
+  EXPECT_NE(unknown.err().find("unknown host 'laptop' (hosts in the file: us_pc, cell_pc, rpi)"), std::string::npos)
+      << unknown.err();
 }
 
 TEST(LaunchCli, BadLaunchFilesExit2NamingFileLineAndKeyBeforeAnythingStarts) {

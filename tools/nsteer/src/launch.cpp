@@ -1,4 +1,4 @@
-// nsteer launch FILE [--host NAME] [--duration S] [--domain N] [--dry-run]
+// nsteer launch FILE [--host NAME] [--duration S] [--domain N] [--discovery-timeout S] [--dry-run]
 //
 // Starts every process of a launch file (or only those of one host), prefixes and forwards
 // their output, stops them all on Ctrl-C / SIGTERM or after --duration, and exits non-zero
@@ -11,17 +11,21 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <stdexcept>
 #include <set>
 #include <string>
 #include <vector>
 
 #include <nsteer/cli/command.hpp>
 #include <nsteer/cli/process_exec.hpp>
+#include <nsteer/dds/discovery_server.hpp>
 #include <nsteer/runtime/component.hpp>
 #include <nsteer/runtime/launch.hpp>
 
@@ -143,6 +147,41 @@ void pump(std::vector<Child>& children, int timeout_ms) {
   for (auto& c : children) drain(c);
 }
 
+// With a discovery server in the file, every participant of this host is a client of it: check
+// that it answers before starting anything (an unreachable server otherwise gives processes that
+// run, report nothing wrong and never see each other). Returns false after printing the cause.
+bool check_discovery_server(const runtime::LaunchSpec& spec, int domain, double timeout_s) {
+  namespace fdds = eprosima::fastdds::dds;
+  const auto& ds = *spec.discovery_server;
+  auto* factory = fdds::DomainParticipantFactory::get_instance();
+  fdds::DomainParticipantQos qos;
+  if (factory->load_XML_profiles_file(spec.qos_file) != eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK ||
+      factory->get_participant_qos_from_profile(spec.qos_profile, qos) !=
+          eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+    std::fprintf(stderr, "nsteer launch: %s: cannot load participant profile '%s'\n", spec.qos_file.c_str(),
+                 spec.qos_profile.c_str());
+    return false;
+  }
+  try {
+    dds::apply_discovery_server(qos, spec.qos_profile, ds.locator());
+  } catch (const std::invalid_argument& e) {
+    std::fprintf(stderr, "nsteer launch: %s: %s\n", ds.where.c_str(), e.what());
+    return false;
+  }
+  const auto start = Clock::now();
+  if (!dds::wait_for_discovery_server(domain, qos, std::chrono::milliseconds(static_cast<long>(timeout_s * 1000)))) {
+    std::fprintf(stderr,
+                 "nsteer launch: discovery server %s (host '%s', %s) did not answer within %.1f s; nothing was "
+                 "started. Start it there with `fastdds discovery -i 0 -l %s -p %d` (deploy/README.md) or "
+                 "fix the address\n",
+                 ds.locator().c_str(), ds.host.c_str(), ds.where.c_str(), timeout_s, ds.address.c_str(), ds.port);
+    return false;
+  }
+  std::printf("nsteer launch: discovery server %s (host '%s') answered in %.2f s\n", ds.locator().c_str(),
+              ds.host.c_str(), std::chrono::duration<double>(Clock::now() - start).count());
+  return true;
+}
+
 bool signalled() {
   char buf[16];
   return ::read(g_signal_pipe[0], buf, sizeof buf) > 0;
@@ -182,9 +221,11 @@ int launch_main(const Args& raw) {
   const std::string domain = take_option(args, "--domain", "");
   const bool dry_run = take_flag(args, "--dry-run");
   const double grace = take_number(args, "--grace", 1.5);
+  const double discovery_timeout = take_number(args, "--discovery-timeout", 5.0);
   reject_unknown_options(args);
   if (args.size() != 1) throw UsageError("expected exactly one launch file");
   if (duration < 0) throw UsageError("--duration must be >= 0");
+  if (discovery_timeout <= 0) throw UsageError("--discovery-timeout must be > 0");
   if (!domain.empty()) {
     char* end = nullptr;
     const long d = std::strtol(domain.c_str(), &end, 10);
@@ -237,7 +278,13 @@ int launch_main(const Args& raw) {
   ::sigaction(SIGTERM, &sa, nullptr);
   ::signal(SIGPIPE, SIG_IGN);
   // Children that open a participant of their own (recorder, tools) find the run's domain here.
-  ::setenv("NSTEER_DOMAIN", (domain.empty() ? std::to_string(spec.domain) : domain).c_str(), 1);
+  const int run_domain = domain.empty() ? spec.domain : std::stoi(domain);
+  ::setenv("NSTEER_DOMAIN", std::to_string(run_domain).c_str(), 1);
+  if (spec.discovery_server) {
+    // The recorder and tools started here read the server from the environment.
+    ::setenv(dds::kDiscoveryServerEnv, spec.discovery_server->locator().c_str(), 1);
+    if (!check_discovery_server(spec, run_domain, discovery_timeout)) return 1;
+  }
 
   for (auto& c : children) {
     if (!spawn(c)) {
@@ -288,7 +335,7 @@ int launch_main(const Args& raw) {
 }
 
 const CommandRegistrar registrar{{"launch", "start the processes of a launch file (or of one host)",
-                                  "nsteer launch FILE [--host NAME] [--duration S] [--domain N] [--grace S] [--dry-run]",
+                                  "nsteer launch FILE [--host NAME] [--duration S] [--domain N] [--grace S] [--discovery-timeout S] [--dry-run]",
                                   &launch_main}};
 
 }  // namespace

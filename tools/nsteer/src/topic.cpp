@@ -26,6 +26,7 @@
 
 #include <nsteer/cli/command.hpp>
 #include <nsteer/dds/discovery.hpp>
+#include <nsteer/dds/discovery_server.hpp>
 #include <nsteer/dds/raw_type.hpp>
 #include <nsteer/msgs/idl_texts.hpp>
 #include <nsteer/schema/cdr.hpp>
@@ -129,6 +130,11 @@ class Session {
       }
       if (factory->get_participant_qos_from_profile(o.profile, qos) != ReturnCode_t::RETCODE_OK) {
         throw UsageError(o.qos_file + ": no participant profile '" + o.profile + "'");
+      }
+      try {
+        dds::apply_discovery_server(qos, o.profile, "");  // $NSTEER_DISCOVERY_SERVER
+      } catch (const std::invalid_argument& e) {
+        throw UsageError(e.what());
       }
     } else {
       factory->get_default_participant_qos(qos);

@@ -3,6 +3,7 @@
 // component, backend and parameters.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -38,6 +39,16 @@ struct HostSpec {
   std::string where;
 };
 
+// discovery_server: {host: cell_pc, port: 11811} — where `fastdds discovery -i 0` listens, for
+// deployments whose qos_profile is a discovery-server client (deploy/qos/README.md).
+struct DiscoveryServerSpec {
+  std::string host;     // one of `hosts`
+  std::string address;  // that host's address
+  int port = 11811;
+  std::string where;
+  std::string locator() const { return address + ":" + std::to_string(port); }
+};
+
 struct LaunchSpec {
   std::string file;          // as given
   int domain = 0;            // DDS domain id
@@ -45,6 +56,7 @@ struct LaunchSpec {
   std::string qos_profile;   // participant profile name, e.g. "default" or "udp_only"
   std::vector<HostSpec> hosts;
   std::vector<ProcessSpec> processes;
+  std::optional<DiscoveryServerSpec> discovery_server;  // absent: simple (multicast) discovery
 
   const HostSpec* find_host(const std::string& name) const;
   const ProcessSpec* find_process(const std::string& name) const;

@@ -1,0 +1,135 @@
+#include "three_hosts.hpp"
+
+#include <signal.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+
+#include <gtest/gtest.h>
+#include <yaml-cpp/yaml.h>
+
+#include <nsteer/testing/component.hpp>
+
+#include "netns_lab.hpp"
+
+namespace nsteer::testing {
+namespace {
+
+using namespace std::chrono_literals;
+namespace fs = std::filesystem;
+
+constexpr const char* kIp = "/usr/sbin/ip";
+
+YAML::Node find_node(const YAML::Node& root, const std::string& name) {
+  for (const auto& p : root["processes"]) {
+    for (const auto& n : p["nodes"]) {
+      if (n["name"].as<std::string>() == name) return n;
+    }
+  }
+  return YAML::Node(YAML::NodeType::Undefined);
+}
+
+// sim_three_hosts.yaml with only what makes it short and private changed (as sim_launch_test
+// does for sim_gelatin.yaml): its own domain, a target 25 mm deep, 4 mm/s, a run folder in dir.
+fs::path write_short_launch_file(const fs::path& dir, int domain, Discovery discovery) {
+  YAML::Node root = YAML::LoadFile(source_path("launch_configs/sim_three_hosts.yaml"));
+  root["domain"] = domain;
+  root["qos_file"] = source_path("deploy/qos/nsteer.xml");
+  auto set = [&](const std::string& node, const std::string& key, const YAML::Node& value) {
+    YAML::Node n = find_node(root, node);
+    if (!n.IsMap()) throw std::runtime_error("sim_three_hosts.yaml has no node " + node);
+    n["params"][key] = value;
+  };
+  set("sim_world", "target_mm", YAML::Load("[1.5, -1.0, 25.0]"));
+  set("steering_controller", "v_tip_mps", YAML::Load("0.004"));
+  set("insertion_runner", "run_dir", YAML::Node((dir / "run").string()));
+  set("insertion_runner", "timeout_s", YAML::Load("60"));
+  set("recorder", "output", YAML::Node((dir / "run" / "recording.mcap").string()));
+  if (discovery == Discovery::discovery_server) {
+    root["qos_profile"] = "discovery_client";
+    root["discovery_server"] = YAML::Load("{host: cell_pc, port: 11811}");
+    set("recorder", "participant_profile", YAML::Node("discovery_super_client"));
+  }
+  const fs::path file = dir / "sim_three_hosts_short.yaml";
+  std::ofstream(file) << YAML::Dump(root) << "\n";
+  return file;
+}
+
+}  // namespace
+
+void run_three_host_insertion(Discovery discovery) {
+  const bool ds = discovery == Discovery::discovery_server;
+  const fs::path dir = fs::temp_directory_path() /
+                       ("nsteer_three_hosts_" + std::string(ds ? "ds_" : "mc_") + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const int domain = unique_domain();
+  const fs::path file = write_short_launch_file(dir, domain, discovery);
+
+  const YAML::Node hosts = YAML::LoadFile(file.string())["hosts"];
+  std::vector<std::pair<std::string, std::string>> addresses;
+  for (const auto& h : hosts) addresses.emplace_back(h.first.as<std::string>(), h.second["address"].as<std::string>());
+  const std::string cell_address = hosts["cell_pc"]["address"].as<std::string>();
+
+  std::string why;
+  auto lab = NetnsLab::create(addresses, {.multicast = !ds}, &why);
+  if (!lab) GTEST_SKIP() << why;
+  if (ds) {
+    // No route for multicast: simple discovery could not leave a host.
+    std::string route;
+    EXPECT_NE(NetnsLab::ip({"-n", lab->ns("rpi"), "route", "get", "239.255.0.1"}, &route), 0) << route;
+  }
+
+  const std::string nsteer = bin_path("nsteer");
+  auto launch = [&](const std::string& host) {
+    return std::make_unique<ChildProcess>(
+        kIp, lab->exec_argv(host, {nsteer, "launch", file.string(), "--host", host, "--grace", "5"}));
+  };
+  std::unique_ptr<ChildProcess> server;
+  if (ds) {
+    server = std::make_unique<ChildProcess>(
+        // = `fastdds discovery -i 0 ...`, without the Python wrapper that would outlive a signal
+        kIp, lab->exec_argv("cell_pc", {"/usr/bin/fast-discovery-server", "-i", "0", "-l", cell_address, "-p", "11811"}));
+  }
+  const auto start = std::chrono::steady_clock::now();
+  auto us_pc = launch("us_pc");
+  auto rpi = launch("rpi");
+  auto cell_pc = launch("cell_pc");
+
+  const auto code = cell_pc->wait_for_exit(150s);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const std::string out = cell_pc->out() + cell_pc->err();
+  ASSERT_TRUE(code.has_value()) << "the cell_pc share did not end by itself\n" << out;
+  EXPECT_EQ(*code, 0) << out;
+  EXPECT_NE(out.find("START sent"), std::string::npos) << out;
+  EXPECT_NE(out.find("REACHED"), std::string::npos) << out;
+  const std::regex error_line(R"(targeting error: (\d+\.\d\d) mm)");
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(out, m, error_line)) << out;
+  const double error_mm = std::stod(m[1]);
+  std::printf("three hosts (%s): targeting error %.2f mm, cell_pc share ran %.1f s\n",
+              ds ? "discovery server" : "multicast", error_mm, seconds);
+  EXPECT_LE(error_mm, 2.0) << out;
+  if (ds) {
+    EXPECT_NE(out.find("discovery server " + cell_address + ":11811 (host 'cell_pc') answered"), std::string::npos)
+        << out;
+  }
+  EXPECT_TRUE(fs::exists(dir / "run" / "result.json"));
+
+  // The other shares ran the whole time (a process of theirs dying would have ended them) and
+  // stop cleanly on SIGTERM, as systemd stops them.
+  for (auto* share : {us_pc.get(), rpi.get()}) {
+    EXPECT_TRUE(share->running()) << share->out() << share->err();
+    share->signal(SIGTERM);
+    EXPECT_EQ(share->wait_for_exit(10s), std::optional<int>(0)) << share->out() << share->err();
+  }
+  EXPECT_NE(rpi->out().find("started 'nid'"), std::string::npos) << rpi->out();
+  EXPECT_NE(us_pc->out().find("started 'imager'"), std::string::npos) << us_pc->out();
+  if (server) server->terminate(2000ms);
+  fs::remove_all(dir);
+}
+
+}  // namespace nsteer::testing
