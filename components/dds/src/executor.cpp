@@ -32,6 +32,7 @@
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
+#include <nsteer/dds/discovery_server.hpp>
 #include <nsteer/msgs/types.hpp>
 #include <nsteer/runtime/qos.hpp>
 #include <nsteer/runtime/time.hpp>
@@ -246,6 +247,11 @@ class DdsExecutor::Impl {
     if (factory->get_participant_qos_from_profile(options_.participant_profile, pqos) !=
         ReturnCode_t::RETCODE_OK) {
       throw QosProfileError(file + ": no participant profile '" + options_.participant_profile + "'");
+    }
+    try {
+      apply_discovery_server(pqos, options_.participant_profile, options_.discovery_server);
+    } catch (const std::invalid_argument& e) {
+      throw QosProfileError(file + ": " + e.what());
     }
     if (!options_.process.empty()) pqos.name(options_.process);
     if (options_.domain < 0 || options_.domain > 232) {
