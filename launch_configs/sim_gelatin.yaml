@@ -63,7 +63,12 @@ processes:
   - name: tracker
     host: laptop
     nodes:
-      - {name: target_tracker, component: target_tracker}
+      # The operator marks the target in the first image: its pixel at rest (the probe looks down
+      # from 35 mm above it: probe (0, 0, 35 mm) -> (u, v) = (128, 108) with us_imager's default
+      # geometry), radius 3 mm = 12 px.
+      - name: target_tracker
+        component: target_tracker
+        params: {init: config, center_px: [128.0, 108.0], radius_px: 12.0}
   # --- estimation and control ---
   - name: estimator
     host: laptop
@@ -79,6 +84,12 @@ processes:
       - name: steering_controller
         component: steering_controller
         params:
+          # 13 processes share this machine's cores with whatever else runs: allow 150 ms of
+          # scheduling delay on the 125 Hz / 1 kHz inputs before a staleness FAULT (default 50 ms,
+          # for a dedicated cell PC).
+          wrench_max_age_s: 0.15
+          robot_state_max_age_s: 0.15
+          nid_state_max_age_s: 0.15
           method: nid_at_insertion
           v_tip_mps: 0.002
           lateral_force_task: true
@@ -109,6 +120,8 @@ processes:
         params:
           required_nodes: [sim_world, robot_driver, nid_driver, em_tracker, ft_sensor, us_imager,
                            target_tracker, needle_estimator, steering_controller]
-          start_after_s: 3.0
-          timeout_s: 120.0
+          # START after 1.6 breathing periods (T = 20 s): the controller's delay compensation
+          # fits its motion model to the tracked target first.
+          start_after_s: 33.0
+          timeout_s: 150.0
           run_dir: runs/demo

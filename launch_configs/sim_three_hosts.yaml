@@ -71,7 +71,10 @@ processes:
   - name: tracker
     host: us_pc
     nodes:
-      - {name: target_tracker, component: target_tracker}
+      # The operator's click on the target in the first image (see sim_gelatin.yaml).
+      - name: target_tracker
+        component: target_tracker
+        params: {init: config, center_px: [128.0, 108.0], radius_px: 12.0}
   # --- estimation and control ---
   - name: estimator
     host: cell_pc
@@ -87,6 +90,12 @@ processes:
       - name: steering_controller
         component: steering_controller
         params:
+          # 13 processes share this machine's cores with whatever else runs: allow 150 ms of
+          # scheduling delay on the 125 Hz / 1 kHz inputs before a staleness FAULT (default 50 ms,
+          # for a dedicated cell PC).
+          wrench_max_age_s: 0.15
+          robot_state_max_age_s: 0.15
+          nid_state_max_age_s: 0.15
           method: nid_at_insertion
           v_tip_mps: 0.002
           lateral_force_task: true

@@ -1,7 +1,8 @@
 // The main job over DDS: launch_configs/sim_gelatin.yaml, every component in its own process,
 // real time, started by `nsteer launch`. The test keeps the file's composition and parameters
 // and changes only what makes it short and private: its own domain, a target 25 mm deep, a
-// 4 mm/s insertion, a run folder in /tmp. insertion_runner must end the launch by itself with
+// 4 mm/s insertion, START after 3 s (so without the delay compensation's warm-up), a run folder
+// in /tmp. insertion_runner must end the launch by itself with
 // exit code 0, print the targeting error, and leave result.json, the trace and the recording.
 #include <filesystem>
 #include <fstream>
@@ -46,6 +47,7 @@ TEST(SimLaunch, OneShortInsertionOverDdsEndsTheLaunchWithTheTargetingError) {
   set("steering_controller", "v_tip_mps", YAML::Load("0.004"));
   set("insertion_runner", "run_dir", YAML::Node((dir / "run").string()));
   set("insertion_runner", "timeout_s", YAML::Load("60"));
+  set("insertion_runner", "start_after_s", YAML::Load("3"));  // no wait for the motion model: a short test
   set("recorder", "output", YAML::Node((dir / "run" / "recording.mcap").string()));
   const fs::path file = dir / "sim_gelatin_short.yaml";
   {

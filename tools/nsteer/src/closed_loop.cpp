@@ -11,6 +11,8 @@
 #include <nsteer/runtime/params.hpp>
 #include <nsteer/runtime/sim_executor.hpp>
 #include <nsteer/sim/world.hpp>
+#include <nsteer/sim_world/sim_world_node.hpp>
+#include <nsteer/ultrasound/image_geometry.hpp>
 
 namespace nsteer::cli {
 
@@ -108,6 +110,24 @@ void ExperimentOptions::apply(ClosedLoopConfig& c) const {
   c.start_after_s = start_after(c.period_s);
 }
 
+YAML::Node tracker_params(const ClosedLoopConfig& c) {
+  // The operator marks the target in the first image (as in the paper): the target's pixel at
+  // rest through the true probe pose and us_imager's default image geometry. Automatic detection
+  // (init: detect) locked onto a vessel of the liver preset 34 mm away in one Table III trial.
+  const auto world = sim_world::SimWorldNode::Params::make(c.phantom, c.target_mm * 1e-3, c.target_radius_mm * 1e-3, c.seed);
+  const ultrasound::ImageGeometry g;
+  const Eigen::Vector2d px = g.probe_to_pixel(world.world.X_0_probe.inverse() * world.world.p_0_target_rest);
+  YAML::Node p;
+  p["init"] = "config";
+  YAML::Node centre(YAML::NodeType::Sequence);
+  centre.SetStyle(YAML::EmitterStyle::Flow);
+  centre.push_back(px.x());
+  centre.push_back(px.y());
+  p["center_px"] = centre;
+  p["radius_px"] = c.target_radius_mm * 1e-3 / g.spacing_u;
+  return p;
+}
+
 std::string unreachable_reason(const ClosedLoopConfig& c) {
   const Eigen::Vector3d t = c.target_mm * 1e-3;
   if (!t.allFinite()) return "target position is not finite";
@@ -192,7 +212,7 @@ ClosedLoopResult run_closed_loop(const ClosedLoopConfig& c) {
     p["seed"] = static_cast<std::int64_t>(c.seed + 303);
     add(exec, "us_imager", "us_imager", "sim", p);
   }
-  add(exec, "target_tracker", "target_tracker", "", YAML::Node(YAML::NodeType::Map));
+  add(exec, "target_tracker", "target_tracker", "", tracker_params(c));
   {
     YAML::Node p;
     p["tissue"] = nominal_tissue(c.phantom);

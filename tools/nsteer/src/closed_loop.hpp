@@ -78,6 +78,9 @@ std::string default_realtime_template(const std::string& phantom);
 ClosedLoopResult run_realtime_trial(const ClosedLoopConfig& config, const RealtimeOptions& options,
                                     const std::string& run_dir);
 
+// target_tracker's parameters for the trial: init config at the target's pixel (the operator's click).
+YAML::Node tracker_params(const ClosedLoopConfig& config);
+
 // Empty when the target can be reached, else why not (behind the tip, outside the workspace).
 std::string unreachable_reason(const ClosedLoopConfig& config);
 

@@ -132,6 +132,8 @@ ClosedLoopResult run_realtime_trial(const ClosedLoopConfig& c, const RealtimeOpt
   imager["phantom"] = c.phantom;
   imager["latency_s"] = c.us_latency_s;
   imager["period_s"] = c.us_period_s;
+  YAML::Node tracker = node_params(root, "target_tracker", file);
+  merge(tracker, tracker_params(c));
   YAML::Node controller = node_params(root, "steering_controller", file);
   controller["method"] = c.method == 1 ? "free_base" : c.method == 2 ? "remote_centre" : "nid_at_insertion";
   controller["v_tip_mps"] = c.v_tip;
