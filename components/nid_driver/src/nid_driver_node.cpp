@@ -18,6 +18,10 @@ NidDriverNode::Params NidDriverNode::Params::load(runtime::ParamReader& r, std::
                                      "faster insertion commands are refused (motors stop)", Range{1e-5, 0.1});
   p.max_roll_speed = r.optional("max_roll_speed_radps", p.max_roll_speed, "rad/s",
                                 "faster rotation commands are refused (motors stop)", Range{1e-3, 50.0});
+  p.stop_time = r.optional("stop_time_s", p.stop_time, "s",
+                           "after a command expires (or is refused) the driver ramps it to rest over this time "
+                           "(0: stop the motors at once)",
+                           Range{0.0, 1.0});
   p.stroke = r.optional("stroke_m", p.stroke, "m", "carriage travel: no insertion beyond, no retraction below 0",
                         Range{0.001, 1.0});
   p.needle_length_at_zero = r.optional("needle_length_at_zero_m", p.needle_length_at_zero, "m",
@@ -94,7 +98,7 @@ std::unique_ptr<NidBackend> make_backend(const NidDriverNode::Params& p) {
 NidDriverNode::NidDriverNode(runtime::Context& ctx, const Params& params) : NidDriverNode(ctx, params, make_backend(params)) {}
 
 NidDriverNode::NidDriverNode(runtime::Context& ctx, const Params& params, std::unique_ptr<NidBackend> backend)
-    : ctx_(ctx), params_(params), backend_(std::move(backend)) {
+    : ctx_(ctx), params_(params), backend_(std::move(backend)), watchdog_(runtime::from_seconds(params.stop_time)) {
   state_out_ = ctx.writer<nsteer::actuation::NidState>("actuation/nid_state", runtime::Qos::state);
   ctx.subscribe<nsteer::control::NidCommand>("control/nid_command", runtime::Qos::command,
                                              [this](const nsteer::control::NidCommand& c) { on_nid_command(c); });
@@ -126,23 +130,48 @@ void NidDriverNode::on_nid_command(const nsteer::control::NidCommand& c) {
   }
   if (!why.empty()) {
     ctx_.event(runtime::Severity::warn, "nid_command refused: " + why + "; stopping");
-    command_.reset();
+    watchdog_.ramp_down(ctx_.now());
     return;
   }
-  command_ = Command{c.insertion_velocity(), c.roll_velocity(), c.stamp() + c.valid_for_ns()};
-  expiry_reported_ = false;
+  using Watchdog = devices::CommandWatchdog<2>;
+  if (watchdog_.accept(c.stamp(), c.stamp() + c.valid_for_ns(), {c.insertion_velocity(), c.roll_velocity()}) ==
+      Watchdog::Accept::ok) {
+    return;
+  }
+  if (fence_reported_ != watchdog_.fence_time()) {  // once per stop: a controller catching up is normal
+    fence_reported_ = watchdog_.fence_time();
+    ctx_.event(runtime::Severity::warn, "nid_command stamped " + std::to_string(c.stamp()) +
+                                            " ns, before the stop at " + std::to_string(watchdog_.fence_time()) +
+                                            " ns: refused, waiting for a fresh command");
+  }
+}
+
+void NidDriverNode::halt(runtime::Nanos now) {
+  watchdog_.halt(now);
+  if (moving_) {
+    backend_->stop(now);
+    moving_ = false;
+  }
 }
 
 void NidDriverNode::on_command(const nsteer::system::Command& c) {
   if (!c.target_node().empty() && c.target_node() != ctx_.info().name) return;
   using nsteer::system::CommandKind;
+  const runtime::Nanos now = ctx_.now();
   if (c.kind() == CommandKind::COMMAND_STOP) {
     operator_stop_ = true;
-    command_.reset();
+    halt(now);
     ctx_.event(runtime::Severity::info, "NID stopped by " + c.origin());
   } else if (c.kind() == CommandKind::COMMAND_RESET || c.kind() == CommandKind::COMMAND_START) {
-    if (fault_latched_) backend_->reset(ctx_.now());
-    if (operator_stop_ || fault_latched_) ctx_.event(runtime::Severity::info, "NID re-armed (" + c.origin() + ")");
+    // Commands queued before the operator's command are dropped; the NID holds where it is until
+    // a command stamped after this one arrives.
+    halt(now);
+    if (fault_latched_) backend_->reset(now);
+    const char* kind = c.kind() == CommandKind::COMMAND_START ? "START" : "RESET";
+    ctx_.event(runtime::Severity::info,
+               std::string(kind) + " from " + c.origin() + ": pending commands dropped, position latched at insertion " +
+                   (previous_ ? std::to_string(previous_->insertion * 1e3) + " mm" : std::string("unknown")) +
+                   (operator_stop_ || fault_latched_ ? ", NID re-armed" : ""));
     operator_stop_ = false;
     fault_latched_ = false;
   }
@@ -182,13 +211,14 @@ void NidDriverNode::tick() {
   }
 
   // Motion.
-  const bool have_command = command_ && now < command_->expires;
-  if (command_ && !have_command && !expiry_reported_) {
-    ctx_.event(runtime::Severity::warn, "nid_command expired; stopping");
-    expiry_reported_ = true;
+  const auto out = watchdog_.update(now);
+  if (out.expired_now) {
+    ctx_.event(runtime::Severity::warn, "nid_command expired; watchdog stop: decelerating to rest within stop_time_s = " +
+                                            std::to_string(params_.stop_time) + " s, waiting for a fresh command");
   }
-  if (r.healthy && have_command && !operator_stop_ && !fault_latched_) {
-    double v = command_->insertion_velocity;
+  if (out.at_rest_now) ctx_.event(runtime::Severity::info, "watchdog stop: NID ramped to rest");
+  if (r.healthy && out.mode != devices::CommandWatchdog<2>::Mode::rest && !operator_stop_ && !fault_latched_) {
+    double v = out.v[0];
     const bool at_limit = (v > 0.0 && r.insertion >= params_.stroke) || (v < 0.0 && r.insertion <= 0.0);
     if (at_limit) {
       if (!limit_reported_) {
@@ -200,7 +230,7 @@ void NidDriverNode::tick() {
     } else {
       limit_reported_ = false;
     }
-    backend_->drive(now, v, command_->roll_velocity);
+    backend_->drive(now, v, out.v[1]);
     moving_ = true;
   } else if (moving_) {
     backend_->stop(now);

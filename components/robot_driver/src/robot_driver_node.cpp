@@ -1,5 +1,7 @@
 #include <nsteer/robot_driver/robot_driver_node.hpp>
 
+#include <cstdio>
+
 #include <nsteer/msgs/eigen.hpp>
 #include <nsteer/robot_driver/sim_backend.hpp>
 #include <nsteer/robot_driver/ur_backend.hpp>
@@ -18,6 +20,10 @@ RobotDriverNode::Params RobotDriverNode::Params::load(runtime::ParamReader& r, s
                                   "a twist faster than this is refused and the arm stops", Range{1e-4, 1.0});
   p.max_angular_speed = r.optional("max_angular_speed_radps", p.max_angular_speed, "rad/s",
                                    "a twist turning faster than this is refused and the arm stops", Range{1e-4, 3.0});
+  p.stop_time = r.optional("stop_time_s", p.stop_time, "s",
+                           "after a twist expires (or is refused) the driver ramps it to rest over this time "
+                           "(0: the backend's own stop at once)",
+                           Range{0.0, 1.0});
   if (backend == "sim") {
     auto s = r.child("sim");
     p.sim_limits.tau = s.optional("tau_s", p.sim_limits.tau, "s", "servo lag of the simulated arm", Range{1e-4, 1.0});
@@ -84,7 +90,7 @@ RobotDriverNode::RobotDriverNode(runtime::Context& ctx, const Params& params)
     : RobotDriverNode(ctx, params, make_backend(params)) {}
 
 RobotDriverNode::RobotDriverNode(runtime::Context& ctx, const Params& params, std::unique_ptr<RobotBackend> backend)
-    : ctx_(ctx), params_(params), backend_(std::move(backend)) {
+    : ctx_(ctx), params_(params), backend_(std::move(backend)), watchdog_(runtime::from_seconds(params.stop_time)) {
   state_out_ = ctx.writer<nsteer::actuation::RobotState>("actuation/robot_state", runtime::Qos::state);
   ctx.subscribe<nsteer::control::RobotTwist>("control/robot_twist", runtime::Qos::command,
                                              [this](const nsteer::control::RobotTwist& t) { on_twist(t); });
@@ -98,6 +104,14 @@ void RobotDriverNode::on_start() {
   started_ = true;
   ctx_.set_state(runtime::NodeState::starting, "connecting to the arm");
 }
+
+namespace {
+std::string mm(const Eigen::Vector3d& p) {
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "(%.2f, %.2f, %.2f) mm", p.x() * 1e3, p.y() * 1e3, p.z() * 1e3);
+  return buf;
+}
+}  // namespace
 
 void RobotDriverNode::on_twist(const nsteer::control::RobotTwist& t) {
   const Eigen::Vector3d v = msgs::to_eigen(t.v_0_nid());
@@ -117,22 +131,43 @@ void RobotDriverNode::on_twist(const nsteer::control::RobotTwist& t) {
   }
   if (!why.empty()) {
     ctx_.event(runtime::Severity::warn, "robot_twist refused: " + why + "; stopping");
-    twist_.reset();
+    watchdog_.ramp_down(now);
     return;
   }
-  twist_ = Twist{v, w, t.stamp() + t.valid_for_ns()};
-  expiry_reported_ = false;
+  const devices::CommandWatchdog<6>::Velocity twist{v.x(), v.y(), v.z(), w.x(), w.y(), w.z()};
+  if (watchdog_.accept(t.stamp(), t.stamp() + t.valid_for_ns(), twist) == devices::CommandWatchdog<6>::Accept::ok) return;
+  if (fence_reported_ != watchdog_.fence_time()) {  // once per stop: a controller catching up is normal
+    fence_reported_ = watchdog_.fence_time();
+    ctx_.event(runtime::Severity::warn, "robot_twist stamped " + std::to_string(t.stamp()) +
+                                            " ns, before the stop at " + std::to_string(watchdog_.fence_time()) +
+                                            " ns: refused, waiting for a fresh twist");
+  }
+}
+
+void RobotDriverNode::halt(runtime::Nanos now) {
+  watchdog_.halt(now);
+  if (moving_) {
+    backend_->stop(now);
+    moving_ = false;
+  }
 }
 
 void RobotDriverNode::on_command(const nsteer::system::Command& c) {
   if (!c.target_node().empty() && c.target_node() != ctx_.info().name) return;
   using nsteer::system::CommandKind;
+  const runtime::Nanos now = ctx_.now();
   if (c.kind() == CommandKind::COMMAND_STOP) {
     operator_stop_ = true;
-    twist_.reset();
+    halt(now);
     ctx_.event(runtime::Severity::info, "arm stopped by " + c.origin());
   } else if (c.kind() == CommandKind::COMMAND_RESET || c.kind() == CommandKind::COMMAND_START) {
-    if (operator_stop_ || fault_latched_) ctx_.event(runtime::Severity::info, "arm commands accepted again (" + c.origin() + ")");
+    // Whatever was queued before the operator's command is dropped; the arm holds the pose it
+    // has now until a twist stamped after this command arrives.
+    halt(now);
+    const char* kind = c.kind() == CommandKind::COMMAND_START ? "START" : "RESET";
+    ctx_.event(runtime::Severity::info,
+               std::string(kind) + " from " + c.origin() + ": pending twists dropped, pose latched at " +
+                   mm(X_0_tcp_measured_.translation()) + (operator_stop_ || fault_latched_ ? ", arm commands accepted again" : ""));
     operator_stop_ = false;
     fault_latched_ = false;
   }
@@ -157,14 +192,18 @@ void RobotDriverNode::tick() {
   }
   if (faulted) fault_latched_ = true;
 
+  if (s.mode != ArmMode::disconnected) X_0_tcp_measured_ = s.X_0_tcp;
+
   const bool ready = s.mode == ArmMode::idle || s.mode == ArmMode::running || s.mode == ArmMode::stopping;
-  const bool have_twist = twist_ && now < twist_->expires;
-  if (twist_ && !have_twist && !expiry_reported_) {
-    ctx_.event(runtime::Severity::warn, "robot_twist expired; stopping");
-    expiry_reported_ = true;
+  const auto out = watchdog_.update(now);
+  if (out.expired_now) {
+    ctx_.event(runtime::Severity::warn, "robot_twist expired; watchdog stop: decelerating to rest within stop_time_s = " +
+                                            std::to_string(params_.stop_time) + " s, waiting for a fresh twist");
   }
-  if (ready && have_twist && !operator_stop_ && !fault_latched_) {
-    backend_->command(now, twist_->v_0, twist_->w_0, twist_->expires - now);
+  if (out.at_rest_now) ctx_.event(runtime::Severity::info, "watchdog stop: twist ramped to rest");
+  if (ready && out.mode != devices::CommandWatchdog<6>::Mode::rest && !operator_stop_ && !fault_latched_) {
+    const auto& v = out.v;
+    backend_->command(now, Eigen::Vector3d(v[0], v[1], v[2]), Eigen::Vector3d(v[3], v[4], v[5]), out.until - now);
     moving_ = true;
   } else if (moving_) {
     backend_->stop(now);

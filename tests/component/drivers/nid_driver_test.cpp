@@ -30,10 +30,11 @@ class ScriptedNid final : public NidBackend {
     r.reason = healthy ? "" : "no reply within 20 ms (encoder read)";
     return r;
   }
-  void drive(runtime::Nanos, double v, double w) override {
+  void drive(runtime::Nanos now, double v, double w) override {
     ++drives;
     last_v = v;
     last_w = w;
+    history.push_back({now, v, w});
   }
   void stop(runtime::Nanos) override { ++stops; }
   void emergency_stop(runtime::Nanos) override { ++emergency_stops; }
@@ -42,6 +43,11 @@ class ScriptedNid final : public NidBackend {
   double insertion = 0.01, roll = 0.0;
   int drives = 0, stops = 0, emergency_stops = 0, resets = 0;
   double last_v = 0.0, last_w = 0.0;
+  struct Sent {
+    runtime::Nanos t;
+    double v, w;
+  };
+  std::vector<Sent> history;
 };
 
 NidDriverNode::Params params() {
@@ -50,6 +56,7 @@ NidDriverNode::Params params() {
   p.rate = 125.0;
   p.stroke = 0.1;
   p.needle_length_at_zero = 0.02;
+  p.stop_time = 0.0;  // stop at once; the watchdog ramp has its own tests
   return p;
 }
 
@@ -59,25 +66,26 @@ struct NodeHarness {
   runtime::Writer<nsteer::control::NidCommand> command;
   runtime::Writer<nsteer::system::Command> system;
   Capture<NidState> out{sim, "actuation/nid_state", runtime::Qos::state};
-  NodeHarness() {
+  explicit NodeHarness(NidDriverNode::Params p = params()) {
     auto b = std::make_unique<ScriptedNid>();
     nid = b.get();
-    sim.add<NidDriverNode>({"nid", "nid_driver", "gertbot", ""}, params(), std::move(b));
+    sim.add<NidDriverNode>({"nid", "nid_driver", "gertbot", ""}, p, std::move(b));
     auto& ctx = sim.make_context({"controller", "test", "", ""});
     command = ctx.writer<nsteer::control::NidCommand>("control/nid_command", runtime::Qos::command);
     system = ctx.writer<nsteer::system::Command>("system/command", runtime::Qos::command);
   }
-  void send(double v, double w, runtime::Nanos valid_for) {
+  void send(double v, double w, runtime::Nanos valid_for, runtime::Nanos stamp = -1) {
     nsteer::control::NidCommand c;
-    c.stamp(sim.now());
+    c.stamp(stamp >= 0 ? stamp : sim.now());
     c.insertion_velocity(v);
     c.roll_velocity(w);
     c.valid_for_ns(valid_for);
     command.write(c);
   }
-  void reset() {
+  void reset(nsteer::system::CommandKind kind = nsteer::system::CommandKind::COMMAND_RESET) {
     nsteer::system::Command c;
-    c.kind(nsteer::system::CommandKind::COMMAND_RESET);
+    c.kind(kind);
+    c.origin("test");
     system.write(c);
   }
 };
@@ -155,6 +163,56 @@ TEST(NidDriverNode, ADeviceFaultIsAnEmergencyStopUntilReset) {
   EXPECT_EQ(h.nid->resets, 1);
   EXPECT_GT(h.nid->drives, drives);
   EXPECT_EQ(h.sim.node_state("nid"), runtime::NodeState::ok);
+}
+
+// Watchdog (issue 9): an expired command ramps both axes linearly to zero over stop_time_s
+// (exactly: the ramp starts at the expiry, not at the tick that sees it), then the motors stop.
+TEST(NidDriverNode, AnExpiredCommandRampsToRestInStopTimeThenWaitsForAFreshOne) {
+  auto p = params();
+  p.stop_time = 0.04;
+  NodeHarness h(p);
+  h.sim.run_for(10 * kMs);
+  h.send(0.004, 2.0, 20 * kMs);  // valid until 30 ms; ticks at 16, 24, 32, ... ms
+  h.sim.run_for(80 * kMs);       // to 90 ms
+  std::vector<ScriptedNid::Sent> ramp;
+  for (const auto& c : h.nid->history)
+    if (c.t > 30 * kMs) ramp.push_back(c);
+  ASSERT_EQ(ramp.size(), 5u);  // 32, 40, 48, 56, 64 ms; the ramp ends at 70 ms
+  for (const auto& c : ramp) {
+    const double k = 1.0 - static_cast<double>(c.t - 30 * kMs) / static_cast<double>(40 * kMs);
+    EXPECT_NEAR(c.v, 0.004 * k, 1e-15) << "at " << c.t;
+    EXPECT_NEAR(c.w, 2.0 * k, 1e-12) << "at " << c.t;
+  }
+  EXPECT_EQ(h.nid->stops, 1);  // at 72 ms, the first tick after the ramp
+  EXPECT_TRUE(drivers_test::has_event(h.sim, "nid_command expired; watchdog stop"));
+  EXPECT_TRUE(drivers_test::has_event(h.sim, "watchdog stop: NID ramped to rest"));
+  const int before = h.nid->drives;
+  h.send(0.004, 0.0, 200 * kMs, 25 * kMs);  // stamped before the stop (32 ms): refused
+  h.sim.run_for(16 * kMs);
+  EXPECT_EQ(h.nid->drives, before);
+  EXPECT_TRUE(drivers_test::has_event(h.sim, "before the stop at 32000000 ns"));
+  h.send(0.004, 0.0, 20 * kMs);
+  h.sim.run_for(8 * kMs);
+  EXPECT_EQ(h.nid->drives, before + 1);
+}
+
+TEST(NidDriverNode, StartDropsQueuedCommandsAndLatchesThePosition) {
+  NodeHarness h;
+  h.sim.run_for(10 * kMs);
+  h.send(0.002, 0.0, 100 * kMs);
+  h.sim.run_for(10 * kMs);
+  ASSERT_EQ(h.nid->drives, 1);
+  h.reset(nsteer::system::CommandKind::COMMAND_START);
+  h.sim.run_for(10 * kMs);
+  EXPECT_EQ(h.nid->drives, 1);
+  EXPECT_EQ(h.nid->stops, 1);
+  EXPECT_TRUE(drivers_test::has_event(h.sim, "position latched at insertion 10.000000 mm"));
+  h.send(0.002, 0.0, 100 * kMs, 15 * kMs);  // stamped before START (20 ms)
+  h.sim.run_for(10 * kMs);
+  EXPECT_EQ(h.nid->drives, 1);
+  h.send(0.002, 0.0, 100 * kMs);
+  h.sim.run_for(10 * kMs);
+  EXPECT_EQ(h.nid->drives, 2);
 }
 
 TEST(NidDriverNode, ParamsCheckTheSpeedLimitsAgainstTheMotors) {

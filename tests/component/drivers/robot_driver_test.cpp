@@ -6,6 +6,7 @@
 #include <nsteer/fakes/fake_ur.hpp>
 #include <nsteer/msgs/eigen.hpp>
 #include <nsteer/robot_driver/ur_backend.hpp>
+#include <nsteer/runtime/component.hpp>
 
 #include "support.hpp"
 
@@ -25,22 +26,30 @@ class ScriptedArm final : public RobotBackend {
     s.stamp = now;
     return s;
   }
-  void command(runtime::Nanos, const Eigen::Vector3d& v, const Eigen::Vector3d&, runtime::Nanos duration) override {
+  void command(runtime::Nanos now, const Eigen::Vector3d& v, const Eigen::Vector3d&, runtime::Nanos duration) override {
     ++commands;
     last_v = v;
     last_duration = duration;
+    history.push_back({now, v.x(), duration});
   }
   void stop(runtime::Nanos) override { ++stops; }
   ArmState state;
   int commands = 0, stops = 0;
   Eigen::Vector3d last_v = Eigen::Vector3d::Zero();
   runtime::Nanos last_duration = 0;
+  struct Sent {
+    runtime::Nanos t;
+    double vx;
+    runtime::Nanos duration;
+  };
+  std::vector<Sent> history;
 };
 
 RobotDriverNode::Params params() {
   RobotDriverNode::Params p;
   p.backend = "ur";
   p.rate = 125.0;
+  p.stop_time = 0.0;  // the backend's stop at once; the watchdog ramp has its own tests
   return p;
 }
 
@@ -50,18 +59,18 @@ struct NodeHarness {
   runtime::Writer<nsteer::control::RobotTwist> twist;
   runtime::Writer<nsteer::system::Command> command;
   Capture<RobotState> out{sim, "actuation/robot_state", runtime::Qos::state};
-  NodeHarness() {
+  explicit NodeHarness(RobotDriverNode::Params p = params()) {
     auto a = std::make_unique<ScriptedArm>();
     arm = a.get();
     arm->state.mode = ArmMode::idle;
-    sim.add<RobotDriverNode>({"ur3", "robot_driver", "ur", ""}, params(), std::move(a));
+    sim.add<RobotDriverNode>({"ur3", "robot_driver", "ur", ""}, p, std::move(a));
     auto& ctx = sim.make_context({"controller", "test", "", ""});
     twist = ctx.writer<nsteer::control::RobotTwist>("control/robot_twist", runtime::Qos::command);
     command = ctx.writer<nsteer::system::Command>("system/command", runtime::Qos::command);
   }
-  void send_twist(double vx, runtime::Nanos valid_for) {
+  void send_twist(double vx, runtime::Nanos valid_for, runtime::Nanos stamp = -1) {
     nsteer::control::RobotTwist t;
-    t.stamp(sim.now());
+    t.stamp(stamp >= 0 ? stamp : sim.now());
     t.v_0_nid(msgs::to_msg(Eigen::Vector3d(vx, 0, 0)));
     t.w_0_nid(msgs::to_msg(Eigen::Vector3d::Zero()));
     t.valid_for_ns(valid_for);
@@ -150,6 +159,71 @@ TEST(RobotDriverNode, AFaultLatchesUntilReset) {
   h.sim.run_for(20 * kMs);
   EXPECT_EQ(h.arm->commands, before);
   EXPECT_GE(h.arm->stops, 1);
+}
+
+// Watchdog (issue 9): a twist that expires is ramped linearly to zero over stop_time_s, the last
+// ramp command ending (in-band) exactly stop_time_s after the expiry, then the backend stop.
+TEST(RobotDriverNode, AnExpiredTwistRampsToRestInStopTimeThenWaitsForAFreshOne) {
+  auto p = params();
+  p.stop_time = 0.05;
+  NodeHarness h(p);
+  h.sim.run_for(10 * kMs);
+  h.send_twist(0.01, 30 * kMs);  // valid until 40 ms; ticks every 8 ms
+  h.sim.run_for(90 * kMs);       // to 100 ms
+  std::vector<ScriptedArm::Sent> ramp;
+  for (const auto& c : h.arm->history)
+    if (c.t >= 40 * kMs) ramp.push_back(c);
+  ASSERT_EQ(ramp.size(), 7u);  // ticks 40, 48, ..., 88 ms
+  for (const auto& c : ramp) {
+    const double k = 1.0 - static_cast<double>(c.t - 40 * kMs) / static_cast<double>(50 * kMs);
+    EXPECT_NEAR(c.vx, 0.01 * k, 1e-15) << "at " << c.t;
+    EXPECT_EQ(c.t + c.duration, 90 * kMs);  // the backend stops by itself at expiry + stop_time
+  }
+  EXPECT_EQ(h.arm->stops, 1);  // at the first tick after the ramp (96 ms)
+  EXPECT_TRUE(drivers_test::has_event(h.sim, "robot_twist expired; watchdog stop"));
+  EXPECT_TRUE(drivers_test::has_event(h.sim, "watchdog stop: twist ramped to rest"));
+  // A late twist stamped before the stop is refused; a fresh one moves the arm again.
+  const int before = h.arm->commands;
+  h.send_twist(0.01, 200 * kMs, 30 * kMs);
+  h.sim.run_for(20 * kMs);
+  EXPECT_EQ(h.arm->commands, before);
+  EXPECT_TRUE(drivers_test::has_event(h.sim, "before the stop at 40000000 ns"));
+  h.send_twist(0.01, 30 * kMs);
+  h.sim.run_for(8 * kMs);
+  EXPECT_EQ(h.arm->commands, before + 1);
+  EXPECT_EQ(h.arm->last_v.x(), 0.01);
+}
+
+TEST(RobotDriverNode, StartDropsQueuedTwistsAndLatchesThePose) {
+  NodeHarness h;
+  h.arm->state.X_0_tcp.translation() = Eigen::Vector3d(0.3, -0.1, 0.2);
+  h.sim.run_for(10 * kMs);
+  h.send_twist(0.01, 100 * kMs);
+  h.sim.run_for(10 * kMs);  // moving (tick 16 ms)
+  ASSERT_EQ(h.arm->commands, 1);
+  h.send(nsteer::system::CommandKind::COMMAND_START);
+  h.sim.run_for(10 * kMs);
+  EXPECT_EQ(h.arm->commands, 1);  // the twist sent before START is dropped
+  EXPECT_EQ(h.arm->stops, 1);
+  EXPECT_TRUE(drivers_test::has_event(h.sim, "pose latched at (300.00, -100.00, 200.00) mm"));
+  h.send_twist(0.01, 100 * kMs, 15 * kMs);  // stamped before START (20 ms): stale
+  h.sim.run_for(10 * kMs);
+  EXPECT_EQ(h.arm->commands, 1);
+  h.send_twist(0.01, 100 * kMs);
+  h.sim.run_for(10 * kMs);
+  EXPECT_EQ(h.arm->commands, 2);
+}
+
+TEST(RobotDriverNode, StopTimeIsAParameterWithARange) {
+  const auto* def = runtime::ComponentRegistry::global().find("robot_driver");
+  ASSERT_NE(def, nullptr);
+  runtime::ParamReader r(YAML::Load("{stop_time_s: 2.5}"), "t.yaml", "p");
+  try {
+    def->load_checked(r, "sim", "t.yaml");
+    FAIL() << "expected ConfigError";
+  } catch (const runtime::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("stop_time_s"), std::string::npos) << e.what();
+  }
 }
 
 TEST(ArmMode, MapsControllerModes) {

@@ -8,6 +8,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
+
 namespace nsteer {
 namespace {
 
@@ -38,7 +40,21 @@ TEST(RobotDriverSim, FollowsTwistsAndStopsWhenTheyExpire) {
   ASSERT_GT(states.size(), 150u);
   const Eigen::Vector3d p0 = sim::CellGeometry::default_nid_pose().translation();
   const Eigen::Vector3d p_end = msgs::to_eigen(states.back().X_0_tcp().p());
-  EXPECT_NEAR(p_end.x() - p0.x(), 0.002, 0.1e-3);  // ~1 s at 2 mm/s, plus < 50 ms after the last command
+  // ~1 s at 2 mm/s, plus up to 50 ms of validity after the last command and the watchdog's
+  // 50 ms ramp to rest (stop_time_s, 0.05 mm at 2 mm/s).
+  EXPECT_NEAR(p_end.x() - p0.x(), 0.002 + 0.05e-3 + 0.025e-3, 0.06e-3);
+  // The last twist (stamped 1000 ms) expires at 1050 ms; the measured TCP speed falls below
+  // 1 % of the commanded one within stop_time_s (50 ms) + 5 servo time constants (τ = 10 ms): the
+  // first-order lag trails the ramp by slope·τ (20 % of the twist at the ramp's end), then decays
+  // (measured: 86 ms, the state sampled every 8 ms).
+  runtime::Nanos t_slow = -1;
+  for (const auto& st : states) {
+    if (st.stamp() > 1050 * kMs && t_slow < 0 && msgs::to_eigen(st.v_0_tcp()).norm() < 0.01 * 0.002) t_slow = st.stamp();
+  }
+  std::printf("measured TCP speed below 1 %% of the command %.0f ms after the expiry\n",
+              static_cast<double>(t_slow - 1050 * kMs) / 1e6);
+  ASSERT_GT(t_slow, 0);
+  EXPECT_LE(t_slow, (1050 + 50 + 50) * kMs);
   EXPECT_NEAR(p_end.y() - p0.y(), 0.0, 1e-9);
   EXPECT_EQ(states.back().mode(), actuation::RobotMode::ROBOT_IDLE);
   EXPECT_NEAR(msgs::to_eigen(states.back().v_0_tcp()).norm(), 0.0, 1e-9);

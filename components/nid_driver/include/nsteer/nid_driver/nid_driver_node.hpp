@@ -7,9 +7,11 @@
 //          needle_length_outside m, mode, reason; stamp = encoder read time (ns)
 //   reads  control/nid_command   nsteer::control::NidCommand    125 Hz            QoS command
 //          insertion_velocity, roll_velocity, valid until stamp + valid_for_ns, then the
-//          motors stop by themselves
+//          driver ramps them to zero over stop_time_s by itself (devices::CommandWatchdog) and
+//          moves again only for a command stamped after that stop
 //   reads  system/command        nsteer::system::Command        on demand         QoS command
-//          COMMAND_STOP: stop, ignore commands; COMMAND_RESET: re-arm after a fault
+//          COMMAND_STOP: stop, ignore commands; COMMAND_RESET / COMMAND_START: re-arm after a
+//          fault, latching the measured position and dropping commands stamped before it
 // A device fault (no encoder reply, board error, serial hang-up) is an emergency stop of the
 // board and latches until COMMAND_RESET.
 #pragma once
@@ -19,6 +21,7 @@
 #include <string>
 #include <string_view>
 
+#include <nsteer/devices/command_watchdog.hpp>
 #include <nsteer/nid_driver/backend.hpp>
 #include <nsteer/runtime/node.hpp>
 #include <nsteer/runtime/params.hpp>
@@ -36,6 +39,7 @@ class NidDriverNode : public runtime::Node {
     double rate = 125.0;                  // Hz
     double max_insertion_speed = 0.005;   // m/s, faster commands are refused
     double max_roll_speed = 6.0;          // rad/s (= steering_controller's roll limit and the motor's full speed)
+    double stop_time = 0.05;              // s, ramp from the last command to rest after expiry (0: stop at once)
     double stroke = 0.12;                 // m, carriage travel; no insertion beyond, no retraction below 0
     double needle_length_at_zero = 0.0;   // m, needle outside the NID tip with the carriage at 0
     // gertbot
@@ -66,20 +70,19 @@ class NidDriverNode : public runtime::Node {
   void on_nid_command(const nsteer::control::NidCommand& command);
   void on_command(const nsteer::system::Command& command);
 
-  struct Command {
-    double insertion_velocity, roll_velocity;
-    runtime::Nanos expires;
-  };
+  // Drop every command and stop the motors now (operator STOP, START/RESET).
+  void halt(runtime::Nanos now);
 
   runtime::Context& ctx_;
   Params params_;
   std::unique_ptr<NidBackend> backend_;
   runtime::Writer<nsteer::actuation::NidState> state_out_;
-  std::optional<Command> command_;
+  devices::CommandWatchdog<2> watchdog_;  // [insertion (m/s), roll (rad/s)]
+  runtime::Nanos fence_reported_ = -1;    // fence of the last "stamped before the stop" event
   std::optional<NidReading> previous_;
   double insertion_velocity_ = 0.0, roll_velocity_ = 0.0;
   bool started_ = false, moving_ = false, operator_stop_ = false, fault_latched_ = false;
-  bool ever_healthy_ = false, expiry_reported_ = false, limit_reported_ = false;
+  bool ever_healthy_ = false, limit_reported_ = false;
   std::string last_reason_;
   runtime::NodeState last_state_ = runtime::NodeState::stopping;  // none reported yet
 };

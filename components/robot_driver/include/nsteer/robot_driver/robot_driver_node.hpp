@@ -6,9 +6,12 @@
 //          X_0_tcp (TCP = NID tip frame, F0 = robot base), v_0_tcp m/s, w_0_tcp rad/s, q, qd;
 //          mode and reason; stamp = receive time of the controller packet (ns)
 //   reads  control/robot_twist    nsteer::control::RobotTwist    125 Hz            QoS command
-//          v_0_nid, w_0_nid in F0; valid until stamp + valid_for_ns, then the driver stops
+//          v_0_nid, w_0_nid in F0; valid until stamp + valid_for_ns, then the driver ramps the
+//          twist to zero over stop_time_s by itself (devices::CommandWatchdog) and moves again
+//          only for a twist stamped after that stop
 //   reads  system/command         nsteer::system::Command        on demand         QoS command
-//          COMMAND_STOP: stop and ignore twists; COMMAND_RESET / COMMAND_START: accept again
+//          COMMAND_STOP: stop and ignore twists; COMMAND_RESET / COMMAND_START: accept again,
+//          latching the measured pose and dropping any twist stamped before the command
 // A protective stop, emergency stop, controller fault or lost connection latches: twists are
 // ignored until COMMAND_RESET (the operator must look first).
 #pragma once
@@ -18,6 +21,7 @@
 #include <string>
 #include <string_view>
 
+#include <nsteer/devices/command_watchdog.hpp>
 #include <nsteer/robot_driver/backend.hpp>
 #include <nsteer/runtime/node.hpp>
 #include <nsteer/runtime/params.hpp>
@@ -36,6 +40,7 @@ class RobotDriverNode : public runtime::Node {
     double rate = 125.0;              // Hz
     double max_linear_speed = 0.05;   // m/s, a twist above it is refused (not clipped)
     double max_angular_speed = 0.5;   // rad/s
+    double stop_time = 0.05;          // s, ramp from the last twist to rest after expiry (0: backend stop at once)
     // ur
     std::string host = "192.168.1.10";
     int port = 30003;
@@ -60,22 +65,21 @@ class RobotDriverNode : public runtime::Node {
   void on_twist(const nsteer::control::RobotTwist& twist);
   void on_command(const nsteer::system::Command& command);
 
-  struct Twist {
-    Eigen::Vector3d v_0, w_0;
-    runtime::Nanos expires;
-  };
+  // Drop every twist and stop now (operator STOP, START/RESET).
+  void halt(runtime::Nanos now);
 
   runtime::Context& ctx_;
   Params params_;
   std::unique_ptr<RobotBackend> backend_;
   runtime::Writer<nsteer::actuation::RobotState> state_out_;
-  std::optional<Twist> twist_;
+  devices::CommandWatchdog<6> watchdog_;  // [v_0 (m/s), w_0 (rad/s)]
+  Eigen::Isometry3d X_0_tcp_measured_ = Eigen::Isometry3d::Identity();  // last measured TCP pose (held at START/RESET)
+  runtime::Nanos fence_reported_ = -1;  // fence of the last "stamped before the stop" event
   bool started_ = false;
   bool moving_ = false;
   bool operator_stop_ = false;
   bool fault_latched_ = false;
   ArmMode last_mode_ = ArmMode::disconnected;
-  bool expiry_reported_ = false;
 };
 
 std::unique_ptr<RobotBackend> make_backend(const RobotDriverNode::Params& params);
