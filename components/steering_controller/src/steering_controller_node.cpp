@@ -50,6 +50,13 @@ SteeringControllerNode::Params SteeringControllerNode::Params::load(runtime::Par
   p.wrench_max_age = r.optional("wrench_max_age_s", p.wrench_max_age, "s", "sensing/wrench age limit", Range{1e-3, 1.0});
   p.align_timeout = r.optional("align_timeout_s", p.align_timeout, "s", "time in ALIGN before inserting anyway (0: no ALIGN)",
                                Range{0.0, 60.0});
+  p.tracking_lost_timeout = r.optional("tracking_lost_timeout_s", p.tracking_lost_timeout, "s",
+                                       "time in HOLD with the target lost or stale before RETRACT", Range{0.0, 60.0});
+  p.stop_dwell = r.optional("stop_dwell_s", p.stop_dwell, "s", "time in STOP after a limit before RETRACT", Range{0.0, 10.0});
+  p.max_lateral_force = r.optional("max_lateral_force_n", p.max_lateral_force, "N",
+                                   "lateral base force |f_lat| above this: STOP, then RETRACT", Range{1e-3, 10.0});
+  p.max_depth = r.optional("max_depth_m", p.max_depth, "m", "insertion depth beyond this: STOP, then RETRACT",
+                           Range{1e-3, 0.3});
   p.align_tolerance = r.optional("align_tolerance_rad", p.align_tolerance, "rad", "|sigma| that ends ALIGN", Range{1e-4, 3.2});
   p.use_measured_force = r.optional("use_measured_force", p.use_measured_force, "",
                                     "e5 rate from sensing/wrench (false: from the model)");
@@ -165,7 +172,9 @@ SteeringControllerNode::SteeringControllerNode(runtime::Context& ctx, const Para
       params_(params),
       model_(needle::Model(params.needle, params.tissue, params.model)),
       controller_(params.control, model_),
-      machine_(params.align_timeout),
+      machine_(control::PhaseTimes{.align_timeout = params.align_timeout,
+                                   .tracking_lost_timeout = params.tracking_lost_timeout,
+                                   .stop_dwell = params.stop_dwell}),
       predictor_(params.target_prediction) {
   twist_out_ = ctx.writer<nsteer::control::RobotTwist>("control/robot_twist", runtime::Qos::command);
   nid_out_ = ctx.writer<nsteer::control::NidCommand>("control/nid_command", runtime::Qos::command);
@@ -223,9 +232,11 @@ void SteeringControllerNode::on_command(const nsteer::system::Command& c) {
   }
 }
 
-void SteeringControllerNode::check_inputs(runtime::Nanos now, std::string& invalid, std::string& missing) const {
+void SteeringControllerNode::check_inputs(runtime::Nanos now, std::string& invalid, std::string& missing,
+                                          std::string& target_lost) const {
   invalid.clear();
   missing.clear();
+  target_lost.clear();
   const ControllerPhase ph = machine_.phase();
   const bool needs_target = ph == ControllerPhase::armed || ph == ControllerPhase::align ||
                             ph == ControllerPhase::insert || ph == ControllerPhase::hold;
@@ -247,7 +258,14 @@ void SteeringControllerNode::check_inputs(runtime::Nanos now, std::string& inval
   check(nid_, "actuation/nid_state", params_.nid_state_max_age, true);
   check(estimate_, "estimation/needle", params_.estimate_max_age, true);
   check(wrench_, "sensing/wrench", params_.wrench_max_age, needs_wrench);
-  check(target_, "imaging/target", params_.target_max_age, needs_target);
+  if (needs_target && invalid.empty() && !target_.invalid.empty()) invalid = target_.invalid;
+  if (!target_.msg) {
+    target_lost = "no imaging/target yet";
+  } else if (!target_.msg->valid()) {
+    target_lost = "target lost by the tracker";
+  } else {
+    target_lost = age_problem("imaging/target", now, target_.msg->stamp(), params_.target_max_age);
+  }
   if (invalid.empty() && missing.empty()) {
     if (!estimate_.msg->valid()) missing = "estimation/needle not valid: " + estimate_.msg->reason();
     else if (needs_wrench && !wrench_.msg->valid()) missing = "sensing/wrench not valid: " + wrench_.msg->reason();
@@ -259,6 +277,18 @@ void SteeringControllerNode::check_inputs(runtime::Nanos now, std::string& inval
       invalid = "actuation/robot_state: arm stopped or faulted: " + robot_.msg->reason();
     }
   }
+}
+
+std::string SteeringControllerNode::check_limits(const control::Measurements& meas) const {
+  const double f_lat = meas.has_force ? meas.f_nid_lat.norm()
+                                      : std::hypot(model_.view().f_nid_base.x(), model_.view().f_nid_base.y());
+  std::ostringstream s;
+  if (f_lat > params_.max_lateral_force) {
+    s << "lateral force " << f_lat << " N above max_lateral_force_n (" << params_.max_lateral_force << " N)";
+  } else if (model_.view().depth > params_.max_depth) {
+    s << "insertion depth " << model_.view().depth * 1e3 << " mm past max_depth_m (" << params_.max_depth * 1e3 << " mm)";
+  }
+  return s.str();
 }
 
 bool SteeringControllerNode::sync_model() {
@@ -278,15 +308,16 @@ bool SteeringControllerNode::sync_model() {
 void SteeringControllerNode::tick() {
   const runtime::Nanos now = ctx_.now();
   const auto t0 = std::chrono::steady_clock::now();
-  std::string invalid, missing;
-  check_inputs(now, invalid, missing);
+  std::string invalid, missing, target_lost;
+  check_inputs(now, invalid, missing, target_lost);
   const bool synced = sync_model();
   if (invalid.empty() && missing.empty() && !synced && machine_.phase() != ControllerPhase::idle) {
     invalid = "needle model refused the measured NID pose / needle length";
   }
 
   control::Measurements meas;
-  if (target_.msg && target_.msg->valid() && target_.invalid.empty()) {
+  const bool target_ok = target_lost.empty() && target_.invalid.empty();
+  if (target_ok) {
     meas.p_0_target = target_now(now);
   } else {
     meas.p_0_target = model_.view().X_0_tip * Eigen::Vector3d(0.0, 0.0, 1.0);  // unused: no targeting then
@@ -299,7 +330,10 @@ void SteeringControllerNode::tick() {
   control::PhaseObservation obs;
   obs.invalid = invalid;
   obs.missing = missing;
-  obs.target_valid = target_.msg && target_.msg->valid() && target_.invalid.empty();
+  const std::string limit = model_synced_ ? check_limits(meas) : std::string();
+  obs.limit = limit;
+  obs.target_valid = target_ok;
+  obs.target_lost = target_lost;
   const control::TargetInTip t = control::target_in_tip(model_.view().X_0_tip, meas.p_0_target);
   obs.target_reached = obs.target_valid && t.p_tip_target.z() <= 0.0;
   obs.aligned = std::abs(t.sigma) <= params_.align_tolerance;
@@ -324,14 +358,15 @@ void SteeringControllerNode::tick() {
 
   if (machine_.phase() != before || machine_.reason() != last_reason_) {
     const bool fault = machine_.phase() == ControllerPhase::fault;
-    ctx_.event(fault ? runtime::Severity::error : runtime::Severity::info,
-               std::string(control::phase_name(machine_.phase())) + ": " + machine_.reason());
+    const std::string from = machine_.phase() != before ? std::string(control::phase_name(before)) + " -> " : "";
+    ctx_.event(fault ? runtime::Severity::error : machine_.latched() ? runtime::Severity::warn : runtime::Severity::info,
+               from + std::string(control::phase_name(machine_.phase())) + ": " + machine_.reason());
     ctx_.set_state(fault ? runtime::NodeState::fault : runtime::NodeState::ok, machine_.reason());
     last_reason_ = machine_.reason();
   }
   // Computation time (diagnostic only; the control itself reads time from ctx_.now()).
   const double cycle_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  publish(now, v, cycled && cycle_.ok, cycle_time);
+  publish(now, v, cycled && cycle_.ok, cycled && cycle_.ok && target_ok, cycle_time);
 }
 
 Eigen::Vector3d SteeringControllerNode::target_now(runtime::Nanos now) {
@@ -353,7 +388,7 @@ Eigen::Vector3d SteeringControllerNode::target_now(runtime::Nanos now) {
   return pr.compensated ? pr.p_0_target : p_0_measured;
 }
 
-void SteeringControllerNode::publish(runtime::Nanos now, const control::Vector8d& v, bool with_cycle,
+void SteeringControllerNode::publish(runtime::Nanos now, const control::Vector8d& v, bool with_cycle, bool has_target,
                                      double cycle_time) {
   const runtime::Nanos validity = runtime::from_seconds(params_.command_validity);
   const Eigen::Matrix3d R_0_nid = model_.view().X_0_nid.rotation();
@@ -376,8 +411,7 @@ void SteeringControllerNode::publish(runtime::Nanos now, const control::Vector8d
   s.stamp(now);
   s.phase(to_msg(machine_.phase()));
   s.reason(machine_.reason());
-  // Target fields only when this cycle steered toward a tracked target.
-  const bool has_target = with_cycle && target_.msg && target_.msg->valid() && target_.invalid.empty();
+  // Target fields only when this cycle steered toward a tracked target (has_target).
   const control::TargetInTip& t = cycle_.target;
   s.z_t(has_target ? t.p_tip_target.z() : std::nan(""));
   s.theta(has_target ? t.theta : std::nan(""));
@@ -403,7 +437,7 @@ void SteeringControllerNode::publish(runtime::Nanos now, const control::Vector8d
 void SteeringControllerNode::on_shutdown() {
   machine_.command(control::Command::stop, "shutdown");
   v_prev_.setZero();
-  publish(ctx_.now(), control::Vector8d::Zero(), false, 0.0);
+  publish(ctx_.now(), control::Vector8d::Zero(), false, false, 0.0);
 }
 
 NSTEER_REGISTER_COMPONENT(SteeringControllerNode, "steering_controller", {},

@@ -315,20 +315,24 @@ TEST(SteeringController, StartInsertsToTheTargetAndStops) {
               rig.world.z_t() * 1e3);
 }
 
-TEST(SteeringController, StaleWrenchFaultsUntilResetThenStart) {
+TEST(SteeringController, StaleWrenchStopsLatchedUntilResetThenStart) {
   Rig rig;
   rig.world.command(nsteer::system::CommandKind::COMMAND_START);
   ASSERT_TRUE(rig.run_until_phase(Phase::PHASE_INSERT, 2.0)) << rig.world.status.reason();
   rig.world.publish_wrench = false;
-  ASSERT_TRUE(rig.run_until_phase(Phase::PHASE_FAULT, 0.2));
+  ASSERT_TRUE(rig.run_until_phase(Phase::PHASE_STOP, 0.2));  // the ladder: a stale input stops
   EXPECT_NE(rig.world.status.reason().find("sensing/wrench stale"), std::string::npos) << rig.world.status.reason();
+  EXPECT_TRUE(std::any_of(rig.exec.events().begin(), rig.exec.events().end(), [](const runtime::EventRecord& e) {
+    return e.text.rfind("INSERT -> STOP: sensing/wrench stale", 0) == 0;
+  }));
   rig.exec.run_for(from_seconds(0.05));
   EXPECT_TRUE(rig.world.commands_zero());
   const double moved = rig.world.moved;
   rig.world.publish_wrench = true;
   rig.world.command(nsteer::system::CommandKind::COMMAND_START);  // refused: RESET first
   rig.exec.run_for(from_seconds(0.5));
-  EXPECT_EQ(rig.world.status.phase(), Phase::PHASE_FAULT);
+  EXPECT_EQ(rig.world.status.phase(), Phase::PHASE_STOP);
+  EXPECT_NE(rig.world.status.reason().find("RESET first"), std::string::npos) << rig.world.status.reason();
   EXPECT_NEAR(rig.world.moved, moved, 1e-12);
   rig.world.command(nsteer::system::CommandKind::COMMAND_RESET);
   rig.exec.run_for(from_seconds(0.5));

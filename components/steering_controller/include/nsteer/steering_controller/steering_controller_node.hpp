@@ -14,8 +14,11 @@
 // Each cycle the node's own needle model (libs/needle) follows the measured NID pose, needle length
 // and roll, with the tissue translation of the latest estimate, so its rest path grows as the real
 // one does; the controller probes copies of it for the task Jacobians. Nothing moves before START;
-// a non-finite or stale input (older than its age limit, judged by the message stamp) while armed
-// or moving latches FAULT: zero commands until RESET, then START. Parameters: Params::load (README.md).
+// faults follow the safe-state ladder HOLD → STOP → RETRACT (control::PhaseMachine; the mapping of
+// each fault to its state is the README's table): a lost or stale target holds, then retracts
+// after tracking_lost_timeout_s; a stale input stops; a limit (lateral force, depth) stops, then
+// retracts; a non-finite input latches FAULT. Every transition is an event with its reason.
+// Parameters: Params::load (README.md).
 //
 // Ultrasound delay compensation: every valid imaging/target (stamped at acquisition, 350–450 ms
 // late) feeds a periodic motion model (estimation::TargetPredictor); with delay_compensation on,
@@ -48,13 +51,17 @@ class SteeringControllerNode : public runtime::Node {
  public:
   struct Params {
     double rate = 125.0;               // Hz
-    double command_validity = 0.05;    // s, valid_for_ns of each command
+    double command_validity = 0.024;   // s, valid_for_ns of each command (3 periods at 125 Hz)
     double target_max_age = 1.0;       // s (US latency is 350–450 ms)
     double estimate_max_age = 0.5;     // s
     double robot_state_max_age = 0.05; // s
     double nid_state_max_age = 0.05;   // s
     double wrench_max_age = 0.05;      // s
     double align_timeout = 5.0;        // s in ALIGN before inserting anyway (0: no ALIGN)
+    double tracking_lost_timeout = 1.0;  // s in HOLD (target lost or stale) before RETRACT
+    double stop_dwell = 0.5;           // s in STOP after a limit before RETRACT
+    double max_lateral_force = 1.0;    // N, |f_lat| above it: STOP then RETRACT
+    double max_depth = 0.1;            // m, insertion depth beyond it: STOP then RETRACT
     double align_tolerance = 0.1;      // rad, |σ| that ends ALIGN
     bool use_measured_force = true;    // e5 rate from sensing/wrench (else from the model)
     double wrench_sign = -1.0;         // +1: sensing/wrench is the force on the needle; -1: on the sensor (as needle_estimator)
@@ -84,10 +91,13 @@ class SteeringControllerNode : public runtime::Node {
 
   void on_command(const nsteer::system::Command& c);
   void tick();
-  // First problem among the inputs required in the current phase (empty strings: none).
-  void check_inputs(runtime::Nanos now, std::string& invalid, std::string& missing) const;
+  // First problem among the inputs required in the current phase (empty strings: none); the
+  // target is not among them: a stale one counts as lost (target_lost says why).
+  void check_inputs(runtime::Nanos now, std::string& invalid, std::string& missing, std::string& target_lost) const;
+  // A safety limit exceeded this cycle (lateral force, depth), else empty.
+  std::string check_limits(const control::Measurements& meas) const;
   bool sync_model();
-  void publish(runtime::Nanos now, const control::Vector8d& v, bool with_cycle, double cycle_time);
+  void publish(runtime::Nanos now, const control::Vector8d& v, bool with_cycle, bool has_target, double cycle_time);
   // p_0_target to steer to this cycle (the measurement or its prediction to now).
   Eigen::Vector3d target_now(runtime::Nanos now);
 
