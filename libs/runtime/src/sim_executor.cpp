@@ -1,6 +1,7 @@
 #include <nsteer/runtime/sim_executor.hpp>
 
 #include <stdexcept>
+#include <string>
 
 namespace nsteer::runtime {
 
@@ -110,6 +111,15 @@ void SimExecutor::set_link(const std::string& name, LinkModel link) {
              .first;
   }
   it->second->link = link;
+}
+
+void SimExecutor::at(Nanos t, std::function<void()> action) {
+  if (t < now_) {
+    throw std::invalid_argument("SimExecutor::at: time " + std::to_string(t) + " ns is before now (" +
+                                std::to_string(now_) + " ns)");
+  }
+  if (!action) throw std::invalid_argument("SimExecutor::at: empty action");
+  schedule(t, std::move(action));
 }
 
 SimExecutor::Topic& SimExecutor::topic(const detail::TopicKey& key) {

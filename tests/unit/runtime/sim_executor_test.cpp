@@ -108,6 +108,24 @@ TEST(SimExecutor, DropsFollowTheConfiguredProbability) {
   EXPECT_NEAR(static_cast<double>(c.dropped), 2000.0, 200.0);
 }
 
+// A link changed mid-run applies to the samples written from then on: `at` silences a topic at
+// a chosen virtual time (how the fault-injection tests kill a node's output), in flight samples
+// still arrive.
+TEST(SimExecutor, AtChangesALinkMidRun) {
+  SimExecutor sim;
+  sim.set_link("demo/sample", {.latency = 5 * kMs});
+  sim.add<Source>({"src", "test", "", ""}, 10 * kMs);
+  auto& sink = sim.add<Sink>({"sink", "test", "", ""});
+  sim.at(52 * kMs, [&] { sim.set_link("demo/sample", {.drop_probability = 1.0}); });
+  sim.run_until(200 * kMs);
+  ASSERT_EQ(sink.got.size(), 5u);  // written at 10..50 ms
+  EXPECT_EQ(sink.got.back().sample.stamp(), 50 * kMs);
+  EXPECT_EQ(sink.got.back().at, 55 * kMs);
+  EXPECT_EQ(sim.counters("demo/sample").dropped, 15u);  // 60..200 ms
+  EXPECT_THROW(sim.at(100 * kMs, [] {}), std::invalid_argument);  // in the past
+  EXPECT_THROW(sim.at(300 * kMs, nullptr), std::invalid_argument);
+}
+
 std::vector<double> run_with_seed(std::uint64_t seed) {
   SimExecutor sim({.seed = seed});
   sim.set_link("demo/sample", {.latency = 1 * kMs, .jitter = 3 * kMs, .drop_probability = 0.3});

@@ -162,7 +162,7 @@ ClosedLoopResult run_closed_loop(const ClosedLoopConfig& c) {
     YAML::Node p;
     p["start_after_s"] = c.start_after_s;
     p["timeout_s"] = timeout;
-    p["stop_when_done"] = true;
+    p["stop_when_done"] = c.stop_when_done;
     runner = dynamic_cast<insertion_runner::InsertionRunnerNode*>(&add(exec, "runner", "insertion_runner", "", p));
   }
   if (c.instrument) c.instrument(exec);

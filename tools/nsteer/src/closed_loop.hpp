@@ -34,6 +34,9 @@ struct ClosedLoopConfig {
   double start_after_s = 1.0;                              // START on system/command at this time
   double timeout_s = 0.0;                                  // 0: from the target depth and v_tip
   bool codecs = false;                                     // CDR round-trip of every message
+  // false: the run goes on after the runner's end (REACHED / FAULT / STOP / timeout) until
+  // start_after_s + timeout + 1 s, so a test sees what follows (e.g. STOP then RETRACT).
+  bool stop_when_done = true;
   // Extra steering_controller parameters (its README's keys), over the ones above.
   YAML::Node controller_params;
   // Called once the system is composed, before it runs: tests add probes or inject faults.

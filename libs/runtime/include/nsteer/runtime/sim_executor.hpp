@@ -74,7 +74,11 @@ class SimExecutor {
   // A context with no node behind it: tests use it to inject inputs and observe outputs.
   Context& make_context(NodeInfo info);
 
+  // Sets the link model of a topic; at run time it applies to samples written from then on.
   void set_link(const std::string& topic, LinkModel link);
+  // Runs action once at virtual time t (≥ now(); ordered with the other events at t by
+  // scheduling order): tests change links mid-run with it, e.g. to silence a node's outputs.
+  void at(Nanos t, std::function<void()> action);
 
   Nanos now() const { return now_; }
 

@@ -1,0 +1,9 @@
+# Fault injection in virtual time: the closed loop (tools/nsteer/src/closed_loop.*) with one
+# fault per test, compiled like closed_loop_test with only the components it composes.
+set(_cli ${CMAKE_SOURCE_DIR}/tools/nsteer)
+nsteer_add_test(faults_test
+  SOURCES faults_test.cpp ${_cli}/src/closed_loop.cpp ${_cli}/src/experiment.cpp ${_cli}/src/command.cpp
+  DEPS "$<LINK_LIBRARY:WHOLE_ARCHIVE,nsteer_sim_world_node,nsteer_phantom_motion_node,nsteer_robot_driver_node,nsteer_nid_driver_node,nsteer_em_tracker_node,nsteer_ft_sensor_node,nsteer_us_imager_node,nsteer_target_tracker_node,nsteer_needle_estimator_node,nsteer_steering_controller_node,nsteer_insertion_runner_node>"
+       nsteer::msgs nsteer::sim
+  LABELS integration safety)
+target_include_directories(faults_test PRIVATE ${_cli}/include ${_cli}/src)
