@@ -338,7 +338,6 @@ void SteeringControllerNode::tick() {
   obs.target_reached = obs.target_valid && t.p_tip_target.z() <= 0.0;
   obs.aligned = std::abs(t.sigma) <= params_.align_tolerance;
   obs.needle_out = model_.view().depth <= 0.0;
-  const ControllerPhase before = machine_.phase();
   machine_.update(obs, runtime::to_seconds(now));
 
   control::Vector8d v = control::Vector8d::Zero();
@@ -356,13 +355,16 @@ void SteeringControllerNode::tick() {
   }
   v_prev_ = v;
 
-  if (machine_.phase() != before || machine_.reason() != last_reason_) {
+  if (machine_.phase() != last_phase_ || machine_.reason() != last_reason_) {
+    // Against the phase last reported: operator commands change it between cycles too.
     const bool fault = machine_.phase() == ControllerPhase::fault;
-    const std::string from = machine_.phase() != before ? std::string(control::phase_name(before)) + " -> " : "";
+    const std::string from =
+        machine_.phase() != last_phase_ ? std::string(control::phase_name(last_phase_)) + " -> " : "";
     ctx_.event(fault ? runtime::Severity::error : machine_.latched() ? runtime::Severity::warn : runtime::Severity::info,
                from + std::string(control::phase_name(machine_.phase())) + ": " + machine_.reason());
     ctx_.set_state(fault ? runtime::NodeState::fault : runtime::NodeState::ok, machine_.reason());
     last_reason_ = machine_.reason();
+    last_phase_ = machine_.phase();
   }
   // Computation time (diagnostic only; the control itself reads time from ctx_.now()).
   const double cycle_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

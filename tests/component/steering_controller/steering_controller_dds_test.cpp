@@ -1,6 +1,6 @@
 // The real nsteer_steering_controller executable over DDS (component-test harness): IDLE with zero
 // commands before START; START without inputs waits in ARMED; with fresh inputs it moves; when
-// the inputs stop it faults on staleness; a bad parameter stops it at start naming the key.
+// the inputs stop it stops (latched STOP, the safe-state ladder) on staleness; a bad parameter stops it at start naming the key.
 #include <csignal>
 #include <thread>
 
@@ -98,14 +98,14 @@ TEST(SteeringControllerComponent, PhasesAndStalenessOverDds) {
   ASSERT_TRUE(moving.has_value()) << proc->err();
   EXPECT_EQ(moving->command().size(), 8u);
 
-  // Inputs stop: stale → FAULT naming the topic.
-  const auto fault = probe.wait_for<nsteer::control::ControllerStatus>(
+  // Inputs stop: stale → STOP (latched) naming the topic.
+  const auto stopped = probe.wait_for<nsteer::control::ControllerStatus>(
       "control/status", Qos::state,
       [](const nsteer::control::ControllerStatus& s) {
-        return s.phase() == Phase::PHASE_FAULT && s.reason().find("stale") != std::string::npos;
+        return s.phase() == Phase::PHASE_STOP && s.reason().find("stale") != std::string::npos;
       },
       3s);
-  ASSERT_TRUE(fault.has_value()) << proc->err();
+  ASSERT_TRUE(stopped.has_value()) << proc->err();
 
   proc->signal(SIGTERM);
   EXPECT_EQ(proc->wait_for_exit(5s), std::optional<int>(0));

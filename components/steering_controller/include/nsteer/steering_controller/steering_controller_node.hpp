@@ -110,6 +110,7 @@ class SteeringControllerNode : public runtime::Node {
   control::Vector8d v_prev_ = control::Vector8d::Zero();
   bool model_synced_ = false;
   std::string last_reason_;
+  control::ControllerPhase last_phase_ = control::ControllerPhase::idle;  // as last reported
 
   Latest<nsteer::imaging::Target> target_;
   estimation::TargetPredictor predictor_;
