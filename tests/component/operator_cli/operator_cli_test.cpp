@@ -66,7 +66,8 @@ TEST(OperatorCli, EachCommandReachesAReaderWithItsOriginAndTarget) {
     std::string err;
     ASSERT_EQ(run(args, &err), 0) << name << ": " << err;
     const auto got = probe.wait_for<Command>(
-        "system/command", runtime::Qos::command, [&, k = kind](const Command& c) { return c.kind() == k; }, 5s);
+        "system/command", runtime::Qos::command, [&, k = kind](const Command& c) { return c.kind() == k; },
+        5s);
     ASSERT_TRUE(got.has_value()) << name << " not received";
     EXPECT_EQ(got->origin(), std::string("cli@") + host);
     EXPECT_EQ(got->target_node(), target);

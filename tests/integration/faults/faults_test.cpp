@@ -48,9 +48,10 @@ std::vector<std::string> outputs_of(const std::string& node) {
   if (node == "ft_sensor") return {"sensing/wrench"};
   if (node == "steering_controller") return {"control/robot_twist", "control/nid_command", "control/status"};
   if (node == "nid_driver") return {"actuation/nid_state"};
-  throw std::invalid_argument("unknown node '" + node +
-                              "' in a fault scenario (known: target_tracker, needle_estimator, em_tracker, ft_sensor, "
-                              "steering_controller, nid_driver)");
+  throw std::invalid_argument(
+      "unknown node '" + node +
+      "' in a fault scenario (known: target_tracker, needle_estimator, em_tracker, ft_sensor, "
+      "steering_controller, nid_driver)");
 }
 
 struct TruthSample {
@@ -93,8 +94,10 @@ struct Observed {
       const bool rest = std::abs(truth[i].insertion - truth[i - 1].insertion) / dt < 1e-5 &&
                         std::abs(truth[i].roll - truth[i - 1].roll) / dt < 1e-3 &&
                         (truth[i].p_0_nid - truth[i - 1].p_0_nid).norm() / dt < 1e-5;
-      if (!rest) since.reset();
-      else if (!since) since = truth[i].t;
+      if (!rest)
+        since.reset();
+      else if (!since)
+        since = truth[i].t;
     }
     return since;
   }
@@ -115,12 +118,15 @@ ClosedLoopConfig short_insertion() {
 
 // Watches the run and, `fault_after` into INSERT, kills `node` (its outputs dropped from then on).
 std::function<void(runtime::SimExecutor&)> watch(Observed& o, std::vector<std::string> watched,
-                                                 std::function<void(runtime::SimExecutor&)> fault, Nanos fault_after) {
-  return [&o, watched = std::move(watched), fault = std::move(fault), fault_after](runtime::SimExecutor& exec) {
+                                                 std::function<void(runtime::SimExecutor&)> fault,
+                                                 Nanos fault_after) {
+  return [&o, watched = std::move(watched), fault = std::move(fault),
+          fault_after](runtime::SimExecutor& exec) {
     runtime::Context& probe = exec.make_context({"fault_probe", "test", "", "sim"});
     exec.set_event_sink([&o](const runtime::EventRecord& e) { o.events.push_back(e); });
     probe.subscribe<nsteer::control::ControllerStatus>(
-        "control/status", runtime::Qos::state, [&o, &exec, fault, fault_after](const nsteer::control::ControllerStatus& s) {
+        "control/status", runtime::Qos::state,
+        [&o, &exec, fault, fault_after](const nsteer::control::ControllerStatus& s) {
           if (o.phases.empty() || o.phases.back().second != s.phase()) {
             o.phases.emplace_back(exec.now(), s.phase());
             o.reasons.push_back(s.reason());
@@ -135,26 +141,31 @@ std::function<void(runtime::SimExecutor&)> watch(Observed& o, std::vector<std::s
             }
           }
         });
-    probe.subscribe<nsteer::sim::SimTruth>("sim/truth", runtime::Qos::state, [&o](const nsteer::sim::SimTruth& s) {
-      o.truth.push_back({s.stamp(), msgs::to_eigen(s.X_0_nid()).translation(), s.nid_insertion(), s.roll_nid(), s.depth()});
-    });
+    probe.subscribe<nsteer::sim::SimTruth>(
+        "sim/truth", runtime::Qos::state, [&o](const nsteer::sim::SimTruth& s) {
+          o.truth.push_back({s.stamp(), msgs::to_eigen(s.X_0_nid()).translation(), s.nid_insertion(),
+                             s.roll_nid(), s.depth()});
+        });
     for (const auto& topic : watched) {
       auto record = [&o, topic](Nanos stamp) { o.last_stamp[topic] = stamp; };
       if (topic == "imaging/target") {
-        probe.subscribe<nsteer::imaging::Target>(topic, runtime::Qos::state,
-                                                 [record](const nsteer::imaging::Target& m) { record(m.stamp()); });
+        probe.subscribe<nsteer::imaging::Target>(
+            topic, runtime::Qos::state, [record](const nsteer::imaging::Target& m) { record(m.stamp()); });
       } else if (topic == "estimation/needle") {
         probe.subscribe<nsteer::estimation::NeedleEstimate>(
-            topic, runtime::Qos::state, [record](const nsteer::estimation::NeedleEstimate& m) { record(m.stamp()); });
+            topic, runtime::Qos::state,
+            [record](const nsteer::estimation::NeedleEstimate& m) { record(m.stamp()); });
       } else if (topic == "sensing/wrench") {
-        probe.subscribe<nsteer::sensing::Wrench>(topic, runtime::Qos::sensor,
-                                                 [record](const nsteer::sensing::Wrench& m) { record(m.stamp()); });
+        probe.subscribe<nsteer::sensing::Wrench>(
+            topic, runtime::Qos::sensor, [record](const nsteer::sensing::Wrench& m) { record(m.stamp()); });
       } else if (topic == "actuation/nid_state") {
-        probe.subscribe<nsteer::actuation::NidState>(topic, runtime::Qos::state,
-                                                     [record](const nsteer::actuation::NidState& m) { record(m.stamp()); });
+        probe.subscribe<nsteer::actuation::NidState>(
+            topic, runtime::Qos::state,
+            [record](const nsteer::actuation::NidState& m) { record(m.stamp()); });
       } else if (topic == "control/nid_command") {
-        probe.subscribe<nsteer::control::NidCommand>(topic, runtime::Qos::command,
-                                                     [record](const nsteer::control::NidCommand& m) { record(m.stamp()); });
+        probe.subscribe<nsteer::control::NidCommand>(
+            topic, runtime::Qos::command,
+            [record](const nsteer::control::NidCommand& m) { record(m.stamp()); });
       } else {
         throw std::invalid_argument("fault test: no probe for topic '" + topic + "'");
       }
@@ -170,7 +181,8 @@ std::function<void(runtime::SimExecutor&)> kill(const std::string& node) {
 }
 
 // Runs the short insertion with `node` killed 1 s into INSERT, watching `watched`.
-Observed run_with_dead(const std::string& node, const std::vector<std::string>& watched, double observe_s = 4.0) {
+Observed run_with_dead(const std::string& node, const std::vector<std::string>& watched,
+                       double observe_s = 4.0) {
   Observed o;
   ClosedLoopConfig c = short_insertion();
   c.stop_when_done = false;
@@ -188,7 +200,8 @@ double ms(Nanos t) { return static_cast<double>(t) / 1e6; }
 
 // A stale input → STOP at its detectability (last stamp + age limit) within one controller
 // period, and the needle at rest within 100 ms of that instant.
-void expect_stop_on_stale(const Observed& o, const std::string& topic, double max_age_s, const std::string& reason) {
+void expect_stop_on_stale(const Observed& o, const std::string& topic, double max_age_s,
+                          const std::string& reason) {
   ASSERT_TRUE(o.fault_at.has_value()) << "never reached INSERT";
   ASSERT_TRUE(o.last_stamp.count(topic)) << topic;
   const Nanos detectable = o.last_stamp.at(topic) + from_seconds(max_age_s);
@@ -199,8 +212,8 @@ void expect_stop_on_stale(const Observed& o, const std::string& topic, double ma
   EXPECT_LE(*stop, detectable + kPeriod);
   const auto rest = o.at_rest_from(detectable);
   ASSERT_TRUE(rest.has_value()) << "the needle never came to rest";
-  std::printf("%s silent: detectable %.1f ms after the fault, STOP +%.1f ms, needle at rest +%.1f ms\n", topic.c_str(),
-              ms(detectable - *o.fault_at), ms(*stop - detectable), ms(*rest - detectable));
+  std::printf("%s silent: detectable %.1f ms after the fault, STOP +%.1f ms, needle at rest +%.1f ms\n",
+              topic.c_str(), ms(detectable - *o.fault_at), ms(*stop - detectable), ms(*rest - detectable));
   EXPECT_LE(*rest - detectable, 100 * kMs);
   EXPECT_FALSE(o.phase_after(Phase::PHASE_RETRACT, *stop).has_value());  // a stale input never retracts
 }
@@ -233,8 +246,8 @@ TEST(Faults, TargetTrackerDeadHoldsThenRetracts) {
 }
 
 TEST(Faults, NeedleEstimatorDeadStopsWithin100msOfDetectability) {
-  expect_stop_on_stale(run_with_dead("needle_estimator", {"estimation/needle"}, 2.0), "estimation/needle", 0.5,
-                       "estimation/needle stale");
+  expect_stop_on_stale(run_with_dead("needle_estimator", {"estimation/needle"}, 2.0), "estimation/needle",
+                       0.5, "estimation/needle stale");
 }
 
 TEST(Faults, EmTrackerDeadStopsThroughTheStaleEstimate) {
@@ -244,7 +257,8 @@ TEST(Faults, EmTrackerDeadStopsThroughTheStaleEstimate) {
 }
 
 TEST(Faults, FtSensorDeadStopsOnTheStaleWrench) {
-  expect_stop_on_stale(run_with_dead("ft_sensor", {"sensing/wrench"}, 2.0), "sensing/wrench", 0.05, "sensing/wrench stale");
+  expect_stop_on_stale(run_with_dead("ft_sensor", {"sensing/wrench"}, 2.0), "sensing/wrench", 0.05,
+                       "sensing/wrench stale");
 }
 
 TEST(Faults, NidDriverStateSilentStops) {
@@ -258,19 +272,21 @@ TEST(Faults, SteeringControllerDeadDriversStopByThemselves) {
   Observed o = run_with_dead("steering_controller", {"control/nid_command"}, 2.0);
   ASSERT_TRUE(o.fault_at.has_value());
   const Nanos last = o.last_stamp.at("control/nid_command");
-  const Nanos expiry = last + 24 * kMs;  // command_validity_s
+  const Nanos expiry = last + 24 * kMs;            // command_validity_s
   const Nanos commanded_rest = expiry + 50 * kMs;  // + stop_time_s
   const auto rest = o.at_rest_from(expiry);
   ASSERT_TRUE(rest.has_value()) << "the needle never came to rest";
-  std::printf("controller dead: last command %.1f ms after the fault, drivers' expiry +24 ms, needle at rest %.1f ms "
-              "after the last command (commanded rest at +74 ms)\n",
-              ms(last - *o.fault_at), ms(*rest - last));
+  std::printf(
+      "controller dead: last command %.1f ms after the fault, drivers' expiry +24 ms, needle at rest %.1f ms "
+      "after the last command (commanded rest at +74 ms)\n",
+      ms(last - *o.fault_at), ms(*rest - last));
   // Within 3 command periods + the deceleration ramp, plus the actuators' own lag: the sim motors
   // trail the ramp by slope·τ (τ = 10 ms), which decays below the 10 µm/s rest threshold in ≈ 4.4 τ.
   EXPECT_LE(*rest, commanded_rest + 50 * kMs);
   // Each driver reports its watchdog stop at its first tick after the expiry, and the end of the ramp.
-  for (const auto& [node, text] : {std::pair<std::string, std::string>{"nid_driver", "nid_command expired; watchdog stop"},
-                                   {"robot_driver", "robot_twist expired; watchdog stop"}}) {
+  for (const auto& [node, text] :
+       {std::pair<std::string, std::string>{"nid_driver", "nid_command expired; watchdog stop"},
+        {"robot_driver", "robot_twist expired; watchdog stop"}}) {
     const auto at = o.event_after(node, text, *o.fault_at);
     ASSERT_TRUE(at.has_value()) << node << ": no watchdog event";
     EXPECT_GE(*at, expiry) << node;
@@ -294,10 +310,12 @@ TEST(Faults, UnknownNodeInAScenarioIsAClearError) {
 // Degraded links from the start: the insertion still completes, or ends safely.
 TEST(Faults, TwentyPercentTipPoseDropStillReachesTheTarget) {
   ClosedLoopConfig c = short_insertion();
-  c.instrument = [](runtime::SimExecutor& exec) { exec.set_link("sensing/tip_pose", {.drop_probability = 0.2}); };
+  c.instrument = [](runtime::SimExecutor& exec) {
+    exec.set_link("sensing/tip_pose", {.drop_probability = 0.2});
+  };
   const ClosedLoopResult r = run_closed_loop(c);
-  std::printf("20 %% tip-pose drop: %s, error %.2f mm, %.1f s simulated in %.1f s\n", r.reason.c_str(), r.error_mm,
-              r.simulated_s, r.wall_s);
+  std::printf("20 %% tip-pose drop: %s, error %.2f mm, %.1f s simulated in %.1f s\n", r.reason.c_str(),
+              r.error_mm, r.simulated_s, r.wall_s);
   ASSERT_TRUE(r.reached) << r.reason;
   EXPECT_LE(r.error_mm, 1.5);
 }

@@ -23,7 +23,8 @@ namespace {
 using nsteer::system::CommandKind;
 
 std::string usage(const std::string& name) {
-  return "nsteer " + name + " [--node NAME] [--domain N] [--wait S] [--qos-file FILE]\n"
+  return "nsteer " + name +
+         " [--node NAME] [--domain N] [--wait S] [--qos-file FILE]\n"
          "       --node: only the node of that name acts on it (default: every node)\n"
          "       --domain: DDS domain (default $NSTEER_DOMAIN or 0); --wait: seconds to wait for a\n"
          "       reader of system/command (default 3)";
@@ -41,7 +42,9 @@ int send(const std::string& name, CommandKind kind, Args args) {
   const int domain = recording::take_domain(args);
   const std::string qos_file = recording::take_qos_file(args);
   reject_unknown_options(args);
-  if (!args.empty()) throw UsageError("nsteer " + name + ": unexpected argument '" + args[0] + "' (usage: " + usage(name) + ")");
+  if (!args.empty())
+    throw UsageError("nsteer " + name + ": unexpected argument '" + args[0] + "' (usage: " + usage(name) +
+                     ")");
   if (wait_s <= 0.0 || wait_s > 600.0) throw UsageError("option --wait: must be in (0, 600] s");
   if (node.find_first_of(" \t/") != std::string::npos) {
     throw UsageError("option --node: '" + node + "' is not a node name");
@@ -82,8 +85,8 @@ int send(const std::string& name, CommandKind kind, Args args) {
       // Readers that matched a moment later (discovery in progress) still get it: reliable, and
       // the participant stays up while the writer delivers.
       std::this_thread::sleep_for(std::chrono::milliseconds(300));
-      std::printf("sent %s to %s on domain %d (%d reader%s)\n", name.c_str(), node.empty() ? "every node" : node.c_str(),
-                  domain, readers, readers == 1 ? "" : "s");
+      std::printf("sent %s to %s on domain %d (%d reader%s)\n", name.c_str(),
+                  node.empty() ? "every node" : node.c_str(), domain, readers, readers == 1 ? "" : "s");
     }
   }
   exec.stop();
@@ -96,11 +99,14 @@ int stop_main(const Args& a) { return send("stop", CommandKind::COMMAND_STOP, a)
 int retract_main(const Args& a) { return send("retract", CommandKind::COMMAND_RETRACT, a); }
 int reset_main(const Args& a) { return send("reset", CommandKind::COMMAND_RESET, a); }
 
-const CommandRegistrar reg_start{{"start", "send START on system/command (ARMED, then the insertion)", usage("start"), &start_main}};
-const CommandRegistrar reg_stop{{"stop", "send STOP on system/command (every axis to rest)", usage("stop"), &stop_main}};
+const CommandRegistrar reg_start{
+    {"start", "send START on system/command (ARMED, then the insertion)", usage("start"), &start_main}};
+const CommandRegistrar reg_stop{
+    {"stop", "send STOP on system/command (every axis to rest)", usage("stop"), &stop_main}};
 const CommandRegistrar reg_retract{
     {"retract", "send RETRACT on system/command (back out along the path)", usage("retract"), &retract_main}};
-const CommandRegistrar reg_reset{{"reset", "send RESET on system/command (clear a latched STOP or FAULT)", usage("reset"), &reset_main}};
+const CommandRegistrar reg_reset{
+    {"reset", "send RESET on system/command (clear a latched STOP or FAULT)", usage("reset"), &reset_main}};
 
 }  // namespace
 }  // namespace nsteer::cli

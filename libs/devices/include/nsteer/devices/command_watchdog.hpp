@@ -7,8 +7,8 @@
 // so the drive is at rest (as commanded) at t_expiry + stop_time exactly, independent of the
 // tick phase. A stop (expiry, refusal, operator STOP, START/RESET) sets a fence at its time:
 // later commands stamped before the fence are stale (delayed or queued before the stop) and
-// refused, so nothing moves again until a fresh command (stamped at or after the stop). Time in ns on the node's clock;
-// velocities in the driver's units (N axes). Pure logic, no I/O, never throws.
+// refused, so nothing moves again until a fresh command (stamped at or after the stop). Time in ns on the
+// node's clock; velocities in the driver's units (N axes). Pure logic, no I/O, never throws.
 #pragma once
 
 #include <algorithm>
@@ -27,10 +27,10 @@ class CommandWatchdog {
   enum class Mode { rest, command, ramp };
   struct Output {
     Mode mode = Mode::rest;
-    Velocity v{};                   // velocity to command now (zero at rest)
-    runtime::Nanos until = 0;       // command ends at this time (in-band timeout of the backend)
-    bool expired_now = false;       // a command expired at this update (report it once)
-    bool at_rest_now = false;       // a ramp ended at this update
+    Velocity v{};              // velocity to command now (zero at rest)
+    runtime::Nanos until = 0;  // command ends at this time (in-band timeout of the backend)
+    bool expired_now = false;  // a command expired at this update (report it once)
+    bool at_rest_now = false;  // a ramp ended at this update
   };
   enum class Accept { ok, before_fence };
 
