@@ -91,6 +91,9 @@ processes:
           wrench_max_age_s: 0.15
           robot_state_max_age_s: 0.15
           nid_state_max_age_s: 0.15
+          # Commands valid for 60 ms (default 24 ms = 3 periods): under the same load a command
+          # arriving late would stop the drivers' watchdogs for a moment mid-insertion.
+          command_validity_s: 0.06
           method: nid_at_insertion
           v_tip_mps: 0.002
           lateral_force_task: true
