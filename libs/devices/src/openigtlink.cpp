@@ -257,6 +257,7 @@ PollResult ImageClient::poll(runtime::Nanos now) {
       std::string error;
       const auto h = decode_header(std::span(rx_).subspan(at, kHeaderSize), &error);
       if (!h || h->body_size > config_.max_body_size) {
+        ++framing_errors_;
         if (h) error = "body size " + std::to_string(h->body_size) + " above max_body_size";
         drop(now, out, error + " (stream framing lost)");
         break;
@@ -271,10 +272,16 @@ PollResult ImageClient::poll(runtime::Nanos now) {
                                                            "' dropped: body CRC mismatch"});
         continue;
       }
-      if (h->type != "IMAGE" || (!config_.device_name.empty() && h->device_name != config_.device_name)) continue;
+      if (h->type != "IMAGE") continue;
+      if (!config_.device_name.empty() && h->device_name != config_.device_name) {
+        ++other_device_images_;
+        last_other_device_ = h->device_name;
+        continue;
+      }
       std::span<const std::uint8_t> content = body;
       if (h->version == 2) {
         if (body.size() < kExtendedHeaderSize) {
+          ++malformed_;
           out.events.push_back({runtime::Severity::warn, "OpenIGTLink: version-2 body shorter than its extended header"});
           continue;
         }
@@ -282,6 +289,7 @@ PollResult ImageClient::poll(runtime::Nanos now) {
         const std::size_t meta_header = load_be16(body.data() + 2);
         const std::size_t meta = load_be32(body.data() + 4);
         if (ext < kExtendedHeaderSize || ext + meta_header + meta > body.size()) {
+          ++malformed_;
           out.events.push_back({runtime::Severity::warn, "OpenIGTLink: version-2 extended header sizes do not fit the body"});
           continue;
         }
@@ -289,6 +297,7 @@ PollResult ImageClient::poll(runtime::Nanos now) {
       }
       auto image = decode_image_content(content, &error);
       if (!image) {
+        ++malformed_;
         out.events.push_back({runtime::Severity::warn, "OpenIGTLink: IMAGE from '" + h->device_name + "' dropped: " + error});
         continue;
       }

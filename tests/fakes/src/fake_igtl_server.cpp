@@ -4,8 +4,8 @@ namespace nsteer::fakes {
 
 namespace igtl = devices::igtl;
 
-FakeIgtlServer::FakeIgtlServer() {
-  listener_ = devices::TcpListener::listen(0);
+FakeIgtlServer::FakeIgtlServer(std::uint16_t port) {
+  listener_ = devices::TcpListener::listen(port);
   port_ = listener_.port();
   thread_.start([this] { step(); });
 }

@@ -153,6 +153,9 @@ TEST(IgtlImageClient, DropsCrcErrorsOtherTypesOtherDevicesAndBadContent) {
   ASSERT_EQ(h.images.size(), 1u);
   EXPECT_DOUBLE_EQ(h.images[0].timestamp, 4.0);
   EXPECT_EQ(h.client.crc_errors(), 1u);
+  EXPECT_EQ(h.client.malformed(), 1u);
+  EXPECT_EQ(h.client.other_device_images(), 1u);
+  EXPECT_EQ(h.client.last_other_device(), "Other_Probe");
   EXPECT_TRUE(h.saw("body CRC mismatch"));
   EXPECT_TRUE(h.saw("pixel data of 10 bytes"));
   EXPECT_TRUE(h.last.connected);
@@ -172,6 +175,7 @@ TEST(IgtlImageClient, GarbageOrOversizedHeadersDropTheConnectionWhichIsRemade) {
   h.server.send_raw(std::vector<std::uint8_t>(hb.begin(), hb.end()));
   ASSERT_TRUE(poll_until([&](auto now) { return !h.poll(now).connected; }));
   EXPECT_TRUE(h.saw("above max_body_size"));
+  EXPECT_EQ(h.client.framing_errors(), 2u);
   ASSERT_TRUE(poll_until([&](auto now) { return h.poll(now).connected && h.server.client_connected(); }));
   h.server.send_image(fakes::make_test_image(8, 8, 0.1f), "x", 5.0);
   ASSERT_TRUE(poll_until([&](auto now) {

@@ -108,7 +108,8 @@ struct PollResult {
 // Non-blocking OpenIGTLink client: connects, frames messages by their headers, checks every
 // body's CRC, decodes IMAGE messages and skips other types. A CRC mismatch or an inconsistent
 // IMAGE drops that message (event); an impossible header (version, names, body size) means the
-// stream framing is lost: the connection is dropped and re-made.
+// stream framing is lost: the connection is dropped and re-made. IMAGE messages from a device
+// other than config.device_name are skipped without an event and counted.
 class ImageClient {
  public:
   explicit ImageClient(ClientConfig config);
@@ -116,6 +117,10 @@ class ImageClient {
   PollResult poll(runtime::Nanos now);
   void close();
   std::uint64_t crc_errors() const { return crc_errors_; }
+  std::uint64_t malformed() const { return malformed_; }            // IMAGE bodies that do not decode
+  std::uint64_t framing_errors() const { return framing_errors_; }  // impossible headers (connection dropped)
+  std::uint64_t other_device_images() const { return other_device_images_; }
+  const std::string& last_other_device() const { return last_other_device_; }
 
  private:
   void drop(runtime::Nanos now, PollResult& out, const std::string& why);
@@ -126,7 +131,8 @@ class ImageClient {
   bool started_ = false, down_reported_ = false, ever_connected_ = false;
   runtime::Nanos retry_at_ = 0, connect_started_ = 0, last_message_ = 0;
   std::string down_reason_ = "not connected yet";
-  std::uint64_t crc_errors_ = 0;
+  std::uint64_t crc_errors_ = 0, malformed_ = 0, framing_errors_ = 0, other_device_images_ = 0;
+  std::string last_other_device_;
 };
 
 }  // namespace nsteer::devices::igtl

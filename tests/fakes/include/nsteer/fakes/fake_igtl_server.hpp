@@ -15,7 +15,9 @@ namespace nsteer::fakes {
 
 class FakeIgtlServer {
  public:
-  FakeIgtlServer();
+  // port 0: an ephemeral port; a given port lets a test bring a server up where a client
+  // already tries to connect.
+  explicit FakeIgtlServer(std::uint16_t port = 0);
   ~FakeIgtlServer();
   std::uint16_t port() const { return port_; }
 
