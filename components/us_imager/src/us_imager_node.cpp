@@ -71,6 +71,33 @@ UsImagerNode::Params UsImagerNode::Params::load(runtime::ParamReader& r, std::st
     p.latency = r.optional("latency_s", 0.0, "s", "acquisition-to-grab latency, subtracted from the stamp", Range{0.0, 5.0});
     p.X_0_probe = read_pose(r);
   }
+  if (backend == "openigtlink") {
+    p.host = r.required<std::string>("host", "", "OpenIGTLink server (PLUS on the US station) address");
+    p.port = r.optional("port", p.port, "", "OpenIGTLink server port", Range{1, 65535});
+    p.device_name = r.optional("device_name", p.device_name, "", "accept IMAGE messages of this device only (empty: any)");
+    p.connect_timeout = r.optional("connect_timeout_s", p.connect_timeout, "s", "TCP connect deadline", Range{0.01, 30.0});
+    p.reconnect_period = r.optional("reconnect_period_s", p.reconnect_period, "s", "wait between connection attempts",
+                                    Range{0.001, 60.0});
+    p.silence_timeout = r.optional("silence_timeout_s", p.silence_timeout, "s",
+                                   "no image for this long: degraded (no message at all: reconnect)", Range{0.01, 60.0});
+    p.max_body_size = r.optional("max_body_size_bytes", p.max_body_size, "B",
+                                  "a message body larger than this means the stream framing is lost", Range{1024, 1e9});
+    p.stamp_from_message = r.choice("stamp_source", "receive", {"receive", "message"},
+                                    "stamp = receive time - latency_s, or the message timestamp + clock_offset_s") == "message";
+    p.latency = r.optional("latency_s", 0.0, "s", "acquisition-to-receive latency, subtracted (stamp_source receive)",
+                           Range{0.0, 5.0});
+    p.clock_offset = r.optional("clock_offset_s", p.clock_offset, "s",
+                                "this host's clock minus the server's, added (stamp_source message)", Range{-1e6, 1e6});
+    p.max_stamp_offset = r.optional("max_stamp_offset_s", p.max_stamp_offset, "s",
+                                    "a message stamp further than this from the receive time is refused", Range{0.001, 60.0});
+    p.geometry_source = r.choice("geometry_source", "message", {"message", "config"},
+                                 "pixel spacing and origin from the IMAGE matrix (identity or zero: the parameters) or the parameters") ==
+                                "message"
+                            ? GeometrySource::message
+                            : GeometrySource::config;
+    p.poll_period = r.optional("poll_period_s", p.poll_period, "s", "socket polling period", Range{1e-4, 0.1});
+    p.X_0_probe = read_pose(r);
+  }
   if (backend == "sim") {
     p.latency = r.optional("latency_s", p.latency, "s", "acquisition-to-publication latency", Range{0.0, 5.0});
     p.poll_period = r.optional("poll_period_s", p.poll_period, "s", "granularity of the delayed publication", Range{1e-4, 0.1});
@@ -116,10 +143,35 @@ UsImagerNode::UsImagerNode(runtime::Context& ctx, const Params& params)
     if (!opened || !capture_.isOpened())
       throw runtime::ConfigError("us_imager video: cannot open video " + std::string(is_index ? "device " : "file ") + "'" + d + "'");
     ctx.every(runtime::from_seconds(params_.period), [this] { grab_video(); });
+  } else if (params_.backend == "openigtlink") {
+    devices::igtl::ClientConfig c;
+    c.host = params_.host;
+    c.port = static_cast<std::uint16_t>(params_.port);
+    c.device_name = params_.device_name;
+    c.max_body_size = static_cast<std::uint64_t>(params_.max_body_size);
+    c.silence_timeout = runtime::from_seconds(params_.silence_timeout);
+    c.connect_timeout = runtime::from_seconds(params_.connect_timeout);
+    c.reconnect_period = runtime::from_seconds(params_.reconnect_period);
+    igtl_ = std::make_unique<devices::igtl::ImageClient>(c);
+    igtl_where_ = params_.host + ":" + std::to_string(params_.port);
+    ctx.every(runtime::from_seconds(params_.poll_period), [this] { poll_igtl(); });
   } else {
-    throw runtime::ConfigError("us_imager: unknown backend '" + params_.backend + "' (sim, image_sequence, video)");
+    throw runtime::ConfigError("us_imager: unknown backend '" + params_.backend + "' (sim, image_sequence, video, openigtlink)");
   }
 }
+
+void UsImagerNode::on_start() {
+  if (!igtl_) return;
+  igtl_->start(ctx_.now());
+  set_igtl_state(runtime::NodeState::starting, "connecting to the OpenIGTLink server " + igtl_where_);
+}
+
+std::uint64_t UsImagerNode::igtl_dropped() const {
+  if (!igtl_) return 0;
+  return igtl_->crc_errors() + igtl_->malformed() + igtl_->framing_errors() + igtl_refused_;
+}
+
+std::uint64_t UsImagerNode::igtl_ignored() const { return igtl_ ? igtl_->other_device_images() : 0; }
 
 void UsImagerNode::acquire_sim() {
   if (!truth_) {
@@ -207,6 +259,93 @@ void UsImagerNode::grab_video() {
   ++published_;
 }
 
-NSTEER_REGISTER_COMPONENT(UsImagerNode, "us_imager", {"sim", "image_sequence", "video"}, "2D B-mode frames of the probe's y-z plane");
+void UsImagerNode::set_igtl_state(runtime::NodeState state, const std::string& detail) {
+  if (igtl_state_ && igtl_state_->first == state && igtl_state_->second == detail) return;
+  igtl_state_ = {state, detail};
+  ctx_.set_state(state, detail);
+}
+
+// A dropped message is a warn event, at most one a second with the count of the others.
+void UsImagerNode::warn_dropped(runtime::Nanos now, const std::string& why) {
+  if (igtl_warned_at_ && now - *igtl_warned_at_ < runtime::kNanosPerSecond) {
+    ++igtl_unreported_;
+    return;
+  }
+  std::string text = why;
+  if (igtl_unreported_ > 0) text += " (and " + std::to_string(igtl_unreported_) + " more dropped since the last report)";
+  ctx_.event(runtime::Severity::warn, text);
+  igtl_warned_at_ = now;
+  igtl_unreported_ = 0;
+}
+
+void UsImagerNode::poll_igtl() {
+  const runtime::Nanos now = ctx_.now();
+  const devices::igtl::PollResult r = igtl_->poll(now);
+  for (const auto& e : r.events) {
+    // The client's warnings are dropped messages (CRC, undecodable); its errors (connection
+    // lost, once per outage) and infos (connected) go out as they are.
+    if (e.severity == runtime::Severity::warn) warn_dropped(now, e.text);
+    else ctx_.event(e.severity, e.text);
+  }
+  // The silence clock starts at the first connection and then runs from the last image: a
+  // reconnection (the client remakes a silent connection) does not reset it.
+  if (r.connected && !igtl_last_image_) igtl_last_image_ = now;
+  for (const auto& image : r.images) publish_igtl(image);
+  if (!r.connected) {
+    set_igtl_state(runtime::NodeState::degraded, "OpenIGTLink " + igtl_where_ + ": " + r.reason);
+    return;
+  }
+  if (now - *igtl_last_image_ > runtime::from_seconds(params_.silence_timeout)) {
+    if (!igtl_silent_) {
+      std::string text = "OpenIGTLink: no image from " + igtl_where_ + " for " +
+                         std::to_string(runtime::to_seconds(now - *igtl_last_image_)) + " s";
+      if (igtl_->other_device_images() > 0)
+        text += " (" + std::to_string(igtl_->other_device_images()) + " IMAGE messages of other devices ignored, last '" +
+                igtl_->last_other_device() + "'; device_name is '" + params_.device_name + "')";
+      ctx_.event(runtime::Severity::warn, text);
+      set_igtl_state(runtime::NodeState::degraded, text);
+    }
+    igtl_silent_ = true;
+    return;
+  }
+  set_igtl_state(runtime::NodeState::ok, "");
+}
+
+void UsImagerNode::publish_igtl(const devices::igtl::ReceivedImage& received) {
+  std::string error;
+  const auto frame = to_frame(received.image, params_.geometry, params_.geometry_source, &error);
+  runtime::Nanos stamp = received.receive_time - runtime::from_seconds(params_.latency);
+  if (frame && params_.stamp_from_message) {
+    stamp = runtime::from_seconds(received.timestamp + params_.clock_offset);
+    const double offset = runtime::to_seconds(stamp - received.receive_time);
+    if (!(std::abs(offset) <= params_.max_stamp_offset))
+      error = "IMAGE timestamp " + std::to_string(received.timestamp) + " s is " + std::to_string(offset) +
+              " s from the receive time (max_stamp_offset_s " + std::to_string(params_.max_stamp_offset) +
+              "): clocks not synchronised? set clock_offset_s or stamp_source: receive";
+  }
+  if (!frame || !error.empty()) {
+    ++igtl_refused_;
+    warn_dropped(received.receive_time, "OpenIGTLink: IMAGE from '" + received.device_name + "' dropped: " + error);
+    return;
+  }
+  if (igtl_geometry_from_matrix_ != frame->geometry_from_matrix) {  // say which geometry goes out
+    const auto& g = frame->geometry;
+    const char* source = frame->geometry_from_matrix                             ? "the IMAGE matrix"
+                         : params_.geometry_source == GeometrySource::config ? "the parameters"
+                                                                             : "the parameters (the IMAGE matrix carries none)";
+    ctx_.event(runtime::Severity::info, std::string("OpenIGTLink: pixel geometry from ") + source + ": spacing " +
+                                            std::to_string(g.spacing_u) + " x " + std::to_string(g.spacing_v) +
+                                            " m, origin (" + std::to_string(g.origin_u) + ", " + std::to_string(g.origin_v) +
+                                            ") m");
+    igtl_geometry_from_matrix_ = frame->geometry_from_matrix;
+  }
+  out_.write(to_msg(frame->mono8, frame->geometry, *params_.X_0_probe, stamp));
+  ++published_;
+  igtl_last_image_ = received.receive_time;
+  if (igtl_silent_) ctx_.event(runtime::Severity::info, "OpenIGTLink: images from " + igtl_where_ + " again");
+  igtl_silent_ = false;
+}
+
+NSTEER_REGISTER_COMPONENT(UsImagerNode, "us_imager", {"sim", "image_sequence", "video", "openigtlink"}, "2D B-mode frames of the probe's y-z plane");
 
 }  // namespace nsteer::us_imager

@@ -2,15 +2,20 @@
 //
 // Topics
 //   writes imaging/us_image  nsteer::imaging::UsImage  sim: every period_s (0.11 s); image_sequence:
-//          at the recorded intervals; video: every period_s   QoS image
+//          at the recorded intervals; video: every period_s; openigtlink: as the server
+//          sends them   QoS image
 //          stamp = acquisition time (ns), X_0_probe = the registered probe pose, MONO8,
-//          pixel spacing and origin (m, probe frame) from the parameters
+//          pixel spacing and origin (m, probe frame) from the parameters (openigtlink: from
+//          the IMAGE matrix when it carries them, igtl_image.hpp)
 //   reads  sim/truth         nsteer::sim::SimTruth     (sim backend only, 1 kHz)   QoS state
 // Backends
 //   sim             renders the latest sim/truth with libs/ultrasound's BModeSimulator at each
 //                   acquisition and publishes it latency_s later (default 0.35 s, the paper's Case III)
 //   image_sequence  PNG folder + frames.csv (image_sequence.hpp), restamped onto this clock
 //   video           cv::VideoCapture on a device index or a file; stamp = grab time − latency_s
+//   openigtlink     IMAGE messages from an OpenIGTLink server (PLUS on the US station) through
+//                   libs/devices' ImageClient, converted by igtl_image.hpp; stamp = receive time −
+//                   latency_s, or the message's timestamp + clock_offset_s
 #pragma once
 
 #include <cstdint>
@@ -26,9 +31,11 @@
 #include <opencv2/core.hpp>
 #include <opencv2/videoio.hpp>
 
+#include <nsteer/devices/openigtlink.hpp>
 #include <nsteer/runtime/node.hpp>
 #include <nsteer/runtime/params.hpp>
 #include <nsteer/ultrasound/bmode_simulator.hpp>
+#include <nsteer/us_imager/igtl_image.hpp>
 #include <nsteer/us_imager/image_sequence.hpp>
 
 #include "imaging.h"
@@ -47,8 +54,8 @@ class UsImagerNode : public runtime::Node {
     ultrasound::ImageGeometry geometry;       // width/height: sim only (others take the image's)
     std::optional<Eigen::Isometry3d> X_0_probe;  // registered probe pose; sim default: the true pose
     double period = 0.11;                     // s (sim, video)
-    double latency = 0.35;                    // s (sim; video: subtracted from the grab time)
-    double poll_period = 0.005;               // s, granularity of delayed publication
+    double latency = 0.35;                    // s (sim; video, openigtlink: subtracted from the receive time)
+    double poll_period = 0.005;               // s, granularity of delayed publication / socket polling
     // sim
     std::string phantom = "gelatin";
     std::int64_t seed = 1;
@@ -59,12 +66,29 @@ class UsImagerNode : public runtime::Node {
     bool loop = false;
     // video
     std::string device;
+    // openigtlink
+    std::string host;
+    int port = devices::igtl::kDefaultPort;
+    std::string device_name;                  // accept IMAGE messages of this device only; empty: any
+    double connect_timeout = 1.0;             // s
+    double reconnect_period = 1.0;            // s
+    double silence_timeout = 2.0;             // s without an image: degraded
+    std::int64_t max_body_size = 64ll << 20; // larger body: framing lost, reconnect
+    bool stamp_from_message = false;          // stamp_source: message (else receive)
+    double clock_offset = 0.0;                // s, this host's clock − the server's (stamp_source message)
+    double max_stamp_offset = 2.0;            // s, |message stamp − receive time| accepted
+    GeometrySource geometry_source = GeometrySource::message;
     static Params load(runtime::ParamReader& r, std::string_view backend);
   };
 
   UsImagerNode(runtime::Context& ctx, const Params& params);
+  void on_start() override;
 
   std::uint64_t frames_published() const { return published_; }
+  // openigtlink: messages dropped (CRC, undecodable, lost framing, refused format, geometry or
+  // stamp) and IMAGE messages of other devices ignored.
+  std::uint64_t igtl_dropped() const;
+  std::uint64_t igtl_ignored() const;
 
  private:
   struct Pending {
@@ -75,6 +99,10 @@ class UsImagerNode : public runtime::Node {
   void poll_sequence();
   void grab_video();
   void flush();
+  void poll_igtl();
+  void publish_igtl(const devices::igtl::ReceivedImage& received);
+  void warn_dropped(runtime::Nanos now, const std::string& why);
+  void set_igtl_state(runtime::NodeState state, const std::string& detail);
 
   runtime::Context& ctx_;
   Params params_;
@@ -94,6 +122,16 @@ class UsImagerNode : public runtime::Node {
   cv::VideoCapture capture_;
   bool video_failing_ = false;
   cv::Mat frame_, grey_;
+  // openigtlink
+  std::unique_ptr<devices::igtl::ImageClient> igtl_;
+  std::string igtl_where_;                        // host:port
+  bool igtl_silent_ = false;                      // "no image" reported, no image since
+  std::optional<runtime::Nanos> igtl_last_image_;  // or the first connection time
+  std::optional<bool> igtl_geometry_from_matrix_;  // reported when it changes
+  std::uint64_t igtl_refused_ = 0;                // dropped here (format, geometry, stamp)
+  std::optional<runtime::Nanos> igtl_warned_at_;  // drop warnings: at most one a second
+  std::uint64_t igtl_unreported_ = 0;
+  std::optional<std::pair<runtime::NodeState, std::string>> igtl_state_;
 };
 
 }  // namespace nsteer::us_imager
