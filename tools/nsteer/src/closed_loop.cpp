@@ -96,7 +96,7 @@ ExperimentOptions take_experiment_options(Args& args) {
     for (auto dot = key.find('.'); dot != std::string::npos; dot = key.find('.')) {
       const std::string head = key.substr(0, dot);
       if (!at[head].IsDefined() || !at[head].IsMap()) at[head] = YAML::Node(YAML::NodeType::Map);
-      at = at[head];
+      at.reset(at[head]);  // rebind (operator= would overwrite the node at refers to)
       key = key.substr(dot + 1);
     }
     at[key] = value;

@@ -25,7 +25,7 @@ struct LimiterParams {
   double min_insertion_velocity = -5e-3;    // m/s, NID (negative = retracting)
   double max_insertion_velocity = 5e-3;     // m/s
   double max_insertion_acceleration = 0.05;  // m/s²
-  double max_roll_velocity = 6.0;           // rad/s, NID needle rotation
+  double max_roll_velocity = 3.0;           // rad/s, NID needle rotation (stops in 50 ms at 60 rad/s²: a fault stops the needle within 100 ms)
   double max_roll_acceleration = 60.0;      // rad/s²
 
   // Empty when valid, else "key = value: what is wrong" for the first bad field.
