@@ -50,7 +50,14 @@ const char* method_name(int method) {
   }
 }
 
-// Copies every key of `extra` into `into`, recursing into maps both have.
+runtime::Node& add(runtime::SimExecutor& exec, const std::string& name, const std::string& component,
+                   const std::string& backend, const YAML::Node& params) {
+  runtime::ParamReader r(params, "<closed loop>", name);
+  return exec.add_component({name, component, backend, "sim"}, r);
+}
+
+}  // namespace
+
 void merge_into(YAML::Node into, const YAML::Node& extra) {
   for (const auto& kv : extra) {
     const std::string key = kv.first.as<std::string>();
@@ -61,14 +68,6 @@ void merge_into(YAML::Node into, const YAML::Node& extra) {
     }
   }
 }
-
-runtime::Node& add(runtime::SimExecutor& exec, const std::string& name, const std::string& component,
-                   const std::string& backend, const YAML::Node& params) {
-  runtime::ParamReader r(params, "<closed loop>", name);
-  return exec.add_component({name, component, backend, "sim"}, r);
-}
-
-}  // namespace
 
 ExperimentOptions take_experiment_options(Args& args) {
   ExperimentOptions o;

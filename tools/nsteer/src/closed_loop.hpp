@@ -81,6 +81,9 @@ std::string default_realtime_template(const std::string& phantom);
 ClosedLoopResult run_realtime_trial(const ClosedLoopConfig& config, const RealtimeOptions& options,
                                     const std::string& run_dir);
 
+// Copies every key of `extra` into `into`, recursing into maps both have (parameter overrides).
+void merge_into(YAML::Node into, const YAML::Node& extra);
+
 // target_tracker's parameters for the trial: init config at the target's pixel (the operator's click).
 YAML::Node tracker_params(const ClosedLoopConfig& config);
 

@@ -43,17 +43,6 @@ YAML::Node node_params(const YAML::Node& root, const std::string& name, const st
   throw std::runtime_error(file + ": no node '" + name + "' (a --realtime template needs the sim_gelatin.yaml nodes)");
 }
 
-void merge(YAML::Node into, const YAML::Node& extra) {
-  for (const auto& kv : extra) {
-    const std::string key = kv.first.as<std::string>();
-    if (kv.second.IsMap() && into[key].IsMap()) {
-      merge(into[key], kv.second);
-    } else {
-      into[key] = kv.second;
-    }
-  }
-}
-
 std::string self_exe() {
   std::error_code ec;
   const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
@@ -133,12 +122,12 @@ ClosedLoopResult run_realtime_trial(const ClosedLoopConfig& c, const RealtimeOpt
   imager["latency_s"] = c.us_latency_s;
   imager["period_s"] = c.us_period_s;
   YAML::Node tracker = node_params(root, "target_tracker", file);
-  merge(tracker, tracker_params(c));
+  merge_into(tracker, tracker_params(c));
   YAML::Node controller = node_params(root, "steering_controller", file);
   controller["method"] = c.method == 1 ? "free_base" : c.method == 2 ? "remote_centre" : "nid_at_insertion";
   controller["v_tip_mps"] = c.v_tip;
   controller["lateral_force_task"] = c.lateral_force_task;
-  if (c.controller_params.IsMap()) merge(controller, c.controller_params);
+  if (c.controller_params.IsMap()) merge_into(controller, c.controller_params);
   YAML::Node runner = node_params(root, "insertion_runner", file);
   runner["run_dir"] = run_dir;
   runner["start_after_s"] = c.start_after_s;
