@@ -143,6 +143,7 @@ void InsertionRunnerNode::on_status(const nsteer::control::ControllerStatus& s) 
   if (t_start_ < 0 || result_.finished) return;
   if (std::isfinite(s.lateral_distance())) last_lateral_distance_ = s.lateral_distance();
   if (phase_ && *phase_ == s.phase()) return;
+  const bool was_retracting = phase_ && *phase_ == Phase::PHASE_RETRACT;
   phase_ = s.phase();
   std::string line = fixed(since_start(), 2) + " s: " + phase_name(s.phase());
   if (!s.reason().empty()) line += " (" + s.reason() + ")";
@@ -152,6 +153,9 @@ void InsertionRunnerNode::on_status(const nsteer::control::ControllerStatus& s) 
     finish(true, s.reason().empty() ? "target reached" : s.reason());
   } else if (s.phase() == Phase::PHASE_FAULT || s.phase() == Phase::PHASE_STOP) {
     finish(false, std::string("controller ") + phase_name(s.phase()) + (s.reason().empty() ? "" : ": " + s.reason()));
+  } else if (was_retracting && s.phase() == Phase::PHASE_IDLE) {
+    // The safe-state ladder retracted the needle (e.g. tracking lost) and it is out: the run is over.
+    finish(false, "needle retracted" + (s.reason().empty() ? std::string() : ": " + s.reason()));
   }
 }
 

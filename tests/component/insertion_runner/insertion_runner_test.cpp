@@ -142,6 +142,24 @@ TEST(InsertionRunner, ControllerFaultEndsTheRunAsNotReachedWithExitCode3) {
   EXPECT_EQ(rig.exec.stop_request()->exit_code, kExitNotReached);
 }
 
+TEST(InsertionRunner, ARetractionBackToIdleEndsTheRun) {
+  Rig rig(params("{start_after_s: 0.1}"));
+  rig.exec.run_until(from_seconds(0.2));
+  rig.status(Phase::PHASE_INSERT);
+  rig.exec.run_until(from_seconds(0.5));
+  rig.status(Phase::PHASE_RETRACT, "tracking lost for 1 s");
+  rig.exec.run_until(from_seconds(1.0));
+  EXPECT_FALSE(rig.runner->done()) << "still retracting";
+  rig.status(Phase::PHASE_IDLE, "needle out of the tissue");
+  rig.exec.run_until(from_seconds(1.5));
+  const InsertionResult& r = rig.runner->result();
+  ASSERT_TRUE(r.finished);
+  EXPECT_FALSE(r.reached);
+  EXPECT_NE(r.reason.find("needle retracted"), std::string::npos) << r.reason;
+  ASSERT_TRUE(rig.exec.stop_request().has_value());
+  EXPECT_EQ(rig.exec.stop_request()->exit_code, kExitNotReached);
+}
+
 TEST(InsertionRunner, TimeoutEndsTheRun) {
   Rig rig(params("{start_after_s: 0.1, timeout_s: 2.0, stop_when_done: false}"));
   rig.exec.run_until(from_seconds(0.2));
