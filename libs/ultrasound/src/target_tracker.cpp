@@ -195,7 +195,7 @@ bool TargetTracker::match_template(const cv::Mat& image, Eigen::Vector2d& c_px, 
   cv::Rect window(cu - th - margin, cv_ - th - margin, template_.cols + 2 * margin, template_.rows + 2 * margin);
   window &= cv::Rect(0, 0, image.cols, image.rows);
   if (window.width < template_.cols + 2 || window.height < template_.rows + 2) return false;
-  cv::matchTemplate(image(window), template_, ncc_map_, cv::TM_CCOEFF_NORMED);
+  matcher_.match(image(window), ncc_map_);
   double max_val = 0.0;
   cv::Point loc;
   cv::minMaxLoc(ncc_map_, nullptr, &max_val, nullptr, &loc);
@@ -216,6 +216,7 @@ void TargetTracker::extract_template(const cv::Mat& image, const Eigen::Vector2d
   const int th = std::max(3, static_cast<int>(std::lround(config_.template_scale * r_px)));
   cv::getRectSubPix(image, cv::Size(2 * th + 1, 2 * th + 1),
                     cv::Point2f(static_cast<float>(c_px.x()), static_cast<float>(c_px.y())), template_);
+  matcher_.set_template(template_);
 }
 
 void TargetTracker::fill_position(const ImageGeometry& g) {

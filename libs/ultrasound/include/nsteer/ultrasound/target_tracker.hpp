@@ -1,7 +1,7 @@
 // Target tracker: the paper's Alg. 1 ("Star" algorithm) on 2D B-mode frames.
 //
 // Per frame, from the last centre c and radius r:
-//   1. TEMPLATE_MATCHING: normalised cross-correlation (cv::TM_CCOEFF_NORMED) of the last
+//   1. TEMPLATE_MATCHING: normalised cross-correlation (TM_CCOEFF_NORMED, detail/ncc_matcher.hpp) of the last
 //      template (square patch of half side template_scale·r around c) over a search window of
 //      ± search_margin around c; sub-pixel peak by a parabola through the NCC maximum.
 //   2. N rays from the matched centre (sampled on the image smoothed by presmooth_sigma), θ_i = 2πi/N, each 2r long (TRACE_RAY).
@@ -33,6 +33,7 @@
 #include <opencv2/core.hpp>
 
 #include <nsteer/ultrasound/circle_fit.hpp>
+#include <nsteer/ultrasound/detail/ncc_matcher.hpp>
 #include <nsteer/ultrasound/image_geometry.hpp>
 
 namespace nsteer::ultrasound {
@@ -137,6 +138,7 @@ class TargetTracker {
   int rays_inside_ = 0;               // rays of the last star() whose band lies inside the image
   int search_margin_px_ = 10;
   cv::Mat template_;                 // CV_8UC1
+  detail::NccMatcher matcher_;       // NCC of template_ (TM_CCOEFF_NORMED)
   cv::Mat ncc_map_;                  // CV_32F
   cv::Mat smooth_;                   // CV_8UC1, smoothed around the rays
   TrackResult result_;
