@@ -51,6 +51,7 @@ std::string TrackerConfig::check() const {
   if (!(search_margin > 0.0)) s << "search_margin = " << search_margin << " must be positive; ";
   if (!(band_min > 0.0 && band_max > band_min && band_max <= 3.0)) s << "edge band must satisfy 0 < band_min < band_max <= 3; ";
   if (!(edge_window > 0.0)) s << "edge_window must be positive; ";
+  if (!(edge_prior >= 0.0)) s << "edge_prior = " << edge_prior << " must be >= 0; ";
   if (!(presmooth_sigma >= 0.0)) s << "presmooth_sigma must be >= 0; ";
   if (!(min_step >= 0.0)) s << "min_step must be >= 0; ";
   if (!(detect_min_contrast > 0.0)) s << "detect_min_contrast must be positive; ";
@@ -87,7 +88,7 @@ void TargetTracker::initialise(const Circle& circle) {
 }
 
 CircleFit TargetTracker::star(const cv::Mat& image, const ImageGeometry& g, const Eigen::Vector2d& c_px, double r,
-                              double& confidence, double& median_step) {
+                              bool use_prior, double& confidence, double& median_step) {
   const int n_rays = config_.n_rays;
   const double ds = 0.5 * std::min(g.spacing_u, g.spacing_v);  // m between ray samples
   const double length = std::max(2.0 * r, config_.band_max * r + config_.edge_window);
@@ -97,6 +98,9 @@ CircleFit TargetTracker::star(const cv::Mat& image, const ImageGeometry& g, cons
   const int j_hi_band = static_cast<int>(std::floor(config_.band_max * r / ds)) + 1;
   const double sign = polarity_sign(config_.polarity);
   const double inv_w = 1.0 / w;
+  // Edge prior: a step at distance s counts as S(s)·exp(−½((s − r)/(edge_prior·r))²).
+  const double prior_sigma = use_prior ? config_.edge_prior * r : 0.0;
+  const double inv_prior2 = prior_sigma > 0.0 ? 1.0 / (prior_sigma * prior_sigma) : 0.0;
   const Eigen::Vector2d c_yz = g.pixel_to_plane(c_px);
   // Speckle suppression: smooth only the region the rays cover.
   const cv::Mat* src = &image;
@@ -146,10 +150,12 @@ CircleFit TargetTracker::star(const cv::Mat& image, const ImageGeometry& g, cons
       return config_.polarity == Polarity::any ? std::abs(s) : s;
     };
     int best_j = -1;
-    double best = -1e30;
+    double best = -1e30, best_score = -1e30;
     for (int j = j_lo; j <= j_hi; ++j) {
       const double s = step_at(j);
-      if (s > best) best = s, best_j = j;
+      const double d = (j - 0.5) * ds - r;
+      const double score = inv_prior2 > 0.0 ? s * std::exp(-0.5 * d * d * inv_prior2) : s;
+      if (score > best_score) best_score = score, best = s, best_j = j;
     }
     if (best_j < 0 || best < config_.min_step) continue;
     double offset = 0.0;
@@ -273,7 +279,7 @@ std::optional<Circle> TargetTracker::detect(const cv::Mat& image, const ImageGeo
   reference_step_ = 0.0;  // judge the detection by edge support alone
   CircleFit fit;
   for (int it = 0; it < 3; ++it) {
-    fit = star(image, g, c, r, confidence, median_step);
+    fit = star(image, g, c, r, /*use_prior=*/false, confidence, median_step);
     if (!fit.ok || fit.radius < config_.radius_min || fit.radius > config_.radius_max) {
       reference_step_ = saved_reference;
       return std::nullopt;
@@ -363,15 +369,16 @@ const TrackResult& TargetTracker::track(const cv::Mat& image, const ImageGeometr
   }
 
   double confidence = 0.0, median_step = 0.0;
-  CircleFit fit = star(image, g, c, r, confidence, median_step);
+  // The edge prior only once r is a tracked radius: not on a hand-given or detected circle.
+  CircleFit fit = star(image, g, c, r, /*use_prior=*/!first, confidence, median_step);
   if (first && fit.ok) {
     // Refine the hand-given (or detected) circle once, then take its edge contrast as reference.
     c = g.plane_to_pixel(fit.center);
     r = fit.radius;
-    fit = star(image, g, c, r, confidence, median_step);
+    fit = star(image, g, c, r, /*use_prior=*/false, confidence, median_step);
     if (fit.ok && median_step > 0.0) {
       reference_step_ = median_step;
-      fit = star(image, g, c, r, confidence, median_step);
+      fit = star(image, g, c, r, /*use_prior=*/false, confidence, median_step);
     }
   }
   const bool radius_plausible = fit.ok && fit.radius >= config_.radius_min && fit.radius <= config_.radius_max &&

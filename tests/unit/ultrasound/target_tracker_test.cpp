@@ -139,15 +139,58 @@ TEST(TargetTrackerAccuracy, NeedleEchoPassingBesideTheTarget) {
     }
     EXPECT_EQ(invalid, 0) << "gap " << gap;
     EXPECT_GT(n_beside, 30);
-    // The issue asks for ≤ 1 mm here; this tracker reaches ≤ 2 mm (NOT MET, see
-    // libs/ultrasound/README.md "Known limitations"). The bound below is what it does achieve, so
-    // that a regression still fails.
-    EXPECT_LE(max_beside, 2.0e-3) << "gap " << gap;
+    // The issue asks for ≤ 1 mm; with the edge prior the tracker reaches 0.37 mm (0.32 mm at the
+    // 1.5 mm gap; without the prior 1.4–1.8 mm). The bound is that plus margin.
+    EXPECT_LE(max_beside, 0.6e-3) << "gap " << gap;
     // Second reference: the same speckle without the needle.
     EXPECT_LE(sum[1] / kFrames, sum[0] / kFrames + 0.25e-3) << "gap " << gap;
     std::printf("needle gap %.1f mm: mean %.3f mm (%.3f without needle), max beside %.3f mm over %d frames\n",
                 gap * 1e3, sum[1] / kFrames * 1e3, sum[0] / kFrames * 1e3, max_beside * 1e3, n_beside);
   }
+}
+
+// The edge prior pulls each ray's edge towards the last radius; it must still follow a radius
+// that changes. The target drifts out of the image plane (probe x) by 2.2 mm over the sequence
+// while Case I moves it in plane: its section shrinks from 3 mm to sqrt(3² − 2.2²) = 2.04 mm.
+TEST(TargetTrackerAccuracy, FollowsTheSectionShrinkingAsTheTargetLeavesThePlane) {
+  Rig rig;
+  const ImageGeometry& g = rig.sim_cfg.geometry;
+  const Eigen::Vector3d x_0_out = rig.c.X_0_probe.linear().col(0);  // probe x in F0
+  const double drift_rate = 2.2e-3 / ((kFrames - 1) * kFramePeriod);
+  auto scene_at = [&](double t) {
+    Scene s = rig.c.scene(t);
+    s.p_0_phantom += drift_rate * t * x_0_out;
+    s.p_0_target += drift_rate * t * x_0_out;
+    return s;
+  };
+  BModeSimulator sim(rig.sim_cfg);
+  TargetTracker tracker(rig.trk_cfg);
+  tracker.initialise(rig.truth_circle(0.0));
+  std::mt19937_64 rng(12);
+  cv::Mat image;
+  double sum = 0.0, max_radius_error = 0.0, last_radius = 0.0;
+  int valid = 0;
+  for (int k = 0; k < kFrames; ++k) {
+    const double t = k * kFramePeriod;
+    const Scene s = scene_at(t);
+    sim.render(s, rng, image);
+    const TrackResult& r = tracker.track(image, g);
+    if (!r.valid) continue;
+    ++valid;
+    const Eigen::Vector3d p_true = rig.c.X_0_probe.inverse() * s.p_0_target;
+    const double d = p_true.x() - g.slice_x;
+    const double section = std::sqrt(rig.c.radius * rig.c.radius - d * d);
+    const Eigen::Vector3d p_in_plane(g.slice_x, p_true.y(), p_true.z());
+    sum += (r.p_probe - p_in_plane).norm();
+    max_radius_error = std::max(max_radius_error, std::abs(r.radius - section));
+    last_radius = r.radius;
+  }
+  EXPECT_EQ(valid, kFrames);
+  EXPECT_LE(sum / valid, 0.3e-3);
+  EXPECT_LE(max_radius_error, 0.5e-3);
+  EXPECT_NEAR(last_radius, 2.04e-3, 0.3e-3);
+  std::printf("out-of-plane drift: mean %.3f mm, max radius error %.3f mm, last radius %.2f mm\n", sum / valid * 1e3,
+              max_radius_error * 1e3, last_radius * 1e3);
 }
 
 TEST(TargetTrackerAccuracy, LostWithin3FramesAfterTheTargetLeavesAndNeverAGuess) {

@@ -5,9 +5,13 @@
 //      template (square patch of half side template_scale·r around c) over a search window of
 //      ± search_margin around c; sub-pixel peak by a parabola through the NCC maximum.
 //   2. N rays from the matched centre (sampled on the image smoothed by presmooth_sigma), θ_i = 2πi/N, each 2r long (TRACE_RAY).
-//   3. EDGE_DETECTION on each ray in the radius band [band_min·r, band_max·r]: the strongest
-//      step S(s) = mean(I on [s − w, s)) − mean(I on [s, s + w)) (sign by polarity; bright
-//      target: inside brighter), w = edge_window; an edge needs S ≥ min_step grey levels.
+//   3. EDGE_DETECTION on each ray in the radius band [band_min·r, band_max·r]: the step
+//      S(s) = mean(I on [s − w, s)) − mean(I on [s, s + w)) (sign by polarity; bright
+//      target: inside brighter), w = edge_window, that is strongest once weighted by the edge
+//      prior exp(−½((s − r)/(edge_prior·r))²) (the radius changes little between frames; without
+//      the prior a brighter line just outside the target, a needle echo, wins on the rays that
+//      meet it); an edge needs S ≥ min_step grey levels. The prior is off on the first frame and
+//      in detect(), where r is not yet a measured radius.
 //   4. CIRCLE_FITTING: robust least squares (circle_fit.hpp) in metric in-plane coordinates
 //      (anisotropic pixels are handled), giving the new c, r.
 //   5. EXTRACT_PIXEL_PATCH at the new centre (sub-pixel, bilinear) → new template.
@@ -47,6 +51,7 @@ struct TrackerConfig {
   double band_min = 0.5;            // edge search band on each ray, × r
   double band_max = 1.5;
   double edge_window = 0.5e-3;      // m, half width w of the step filter
+  double edge_prior = 0.25;         // σ of the edge prior around the tracked radius, × r (0: none)
   double presmooth_sigma = 0.5e-3;  // m, Gaussian smoothing of the rays' region before sampling (0: none)
   double min_step = 4.0;            // grey levels, weakest accepted edge
   double detect_min_contrast = 25.0; // grey levels, disc-minus-annulus contrast a detection needs
@@ -119,7 +124,8 @@ class TargetTracker {
  private:
   // Rays + edges + fit from centre c (px) and radius r (m). Fills result_ overlays; returns the fit
   // and the confidence.
-  CircleFit star(const cv::Mat& image, const ImageGeometry& g, const Eigen::Vector2d& c_px, double r,
+  // use_prior: weight the steps by the edge prior around r (r is a tracked radius).
+  CircleFit star(const cv::Mat& image, const ImageGeometry& g, const Eigen::Vector2d& c_px, double r, bool use_prior,
                  double& confidence, double& median_step);
   bool match_template(const cv::Mat& image, Eigen::Vector2d& c_px, double& ncc);
   void extract_template(const cv::Mat& image, const Eigen::Vector2d& c_px, double r_px);
