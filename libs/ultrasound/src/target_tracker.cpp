@@ -100,7 +100,12 @@ CircleFit TargetTracker::star(const cv::Mat& image, const ImageGeometry& g, cons
   const double inv_w = 1.0 / w;
   // Edge prior: a step at distance s counts as S(s)·exp(−½((s − r)/(edge_prior·r))²).
   const double prior_sigma = use_prior ? config_.edge_prior * r : 0.0;
-  const double inv_prior2 = prior_sigma > 0.0 ? 1.0 / (prior_sigma * prior_sigma) : 0.0;
+  prior_weight_.assign(static_cast<std::size_t>(n), 1.0);  // the same on every ray: computed once
+  if (prior_sigma > 0.0)
+    for (int j = j_lo; j < n; ++j) {
+      const double d = ((j - 0.5) * ds - r) / prior_sigma;
+      prior_weight_[static_cast<std::size_t>(j)] = std::exp(-0.5 * d * d);
+    }
   const Eigen::Vector2d c_yz = g.pixel_to_plane(c_px);
   // Speckle suppression: smooth only the region the rays cover.
   const cv::Mat* src = &image;
@@ -153,8 +158,7 @@ CircleFit TargetTracker::star(const cv::Mat& image, const ImageGeometry& g, cons
     double best = -1e30, best_score = -1e30;
     for (int j = j_lo; j <= j_hi; ++j) {
       const double s = step_at(j);
-      const double d = (j - 0.5) * ds - r;
-      const double score = inv_prior2 > 0.0 ? s * std::exp(-0.5 * d * d * inv_prior2) : s;
+      const double score = s * prior_weight_[static_cast<std::size_t>(j)];
       if (score > best_score) best_score = score, best = s, best_j = j;
     }
     if (best_j < 0 || best < config_.min_step) continue;

@@ -154,6 +154,7 @@ class TargetTracker {
   std::vector<double> steps_;
   std::vector<float> profile_;
   std::vector<double> cumsum_;
+  std::vector<double> prior_weight_;      // edge prior per ray sample
 };
 
 }  // namespace nsteer::ultrasound
