@@ -14,25 +14,31 @@ constexpr int kLanes = 8;  // int16 per 128-bit vector; template rows are padded
 
 // cross[p] = Σ_j Σ_k t[j·stride_t + k] w[j·stride_w + p + k], k < n_padded (a multiple of kLanes),
 // for P consecutive positions p at once: each template vector is loaded once for the P of them.
-// Grey levels: the int32 lanes cannot overflow (checked in set_template).
+// Each int32 lane gains ≤ 2·255² per vector product; the lanes are flushed into int64 every
+// rows_per_flush rows so that they cannot overflow whatever the template size.
 template <int P>
 inline void cross_sums(const std::int16_t* t, int stride_t, const std::int16_t* w, int stride_w, int rows,
                        int n_padded, std::int64_t* cross) {
 #if defined(__SSE2__)
-  __m128i acc[P];
-  for (int p = 0; p < P; ++p) acc[p] = _mm_setzero_si128();
-  for (int j = 0; j < rows; ++j, t += stride_t, w += stride_w)
-    for (int k = 0; k < n_padded; k += kLanes) {
-      const __m128i a = _mm_loadu_si128(reinterpret_cast<const __m128i*>(t + k));
-      for (int p = 0; p < P; ++p) {
-        const __m128i b = _mm_loadu_si128(reinterpret_cast<const __m128i*>(w + p + k));
-        acc[p] = _mm_add_epi32(acc[p], _mm_madd_epi16(a, b));  // pairs of int16 products summed in int32
+  const int rows_per_flush = std::max(1, 16000 / (n_padded / kLanes));  // 16000·2·255² < 2³¹
+  for (int p = 0; p < P; ++p) cross[p] = 0;
+  for (int j0 = 0; j0 < rows; j0 += rows_per_flush) {
+    const int j1 = std::min(rows, j0 + rows_per_flush);
+    __m128i acc[P];
+    for (int p = 0; p < P; ++p) acc[p] = _mm_setzero_si128();
+    for (int j = j0; j < j1; ++j, t += stride_t, w += stride_w)
+      for (int k = 0; k < n_padded; k += kLanes) {
+        const __m128i a = _mm_loadu_si128(reinterpret_cast<const __m128i*>(t + k));
+        for (int p = 0; p < P; ++p) {
+          const __m128i b = _mm_loadu_si128(reinterpret_cast<const __m128i*>(w + p + k));
+          acc[p] = _mm_add_epi32(acc[p], _mm_madd_epi16(a, b));  // pairs of int16 products summed in int32
+        }
       }
+    for (int p = 0; p < P; ++p) {
+      alignas(16) std::int32_t lanes[4];
+      _mm_store_si128(reinterpret_cast<__m128i*>(lanes), acc[p]);
+      cross[p] += static_cast<std::int64_t>(lanes[0]) + lanes[1] + lanes[2] + lanes[3];
     }
-  for (int p = 0; p < P; ++p) {
-    alignas(16) std::int32_t lanes[4];
-    _mm_store_si128(reinterpret_cast<__m128i*>(lanes), acc[p]);
-    cross[p] = static_cast<std::int64_t>(lanes[0]) + lanes[1] + lanes[2] + lanes[3];
   }
 #else
   for (int p = 0; p < P; ++p) {
@@ -50,8 +56,6 @@ inline void cross_sums(const std::int16_t* t, int stride_t, const std::int16_t* 
 
 void NccMatcher::set_template(const cv::Mat& templ) {
   CV_Assert(templ.type() == CV_8UC1 && !templ.empty());
-  // Lanes of the int32 accumulator each sum ≤ n/4 products of ≤ 255².
-  CV_Assert(static_cast<double>(templ.cols + kLanes) * templ.rows * 255.0 * 255.0 / 4.0 < 2.0e9);
   t_cols_ = templ.cols, t_rows_ = templ.rows;
   t_stride_ = (t_cols_ + kLanes - 1) / kLanes * kLanes;
   templ_.assign(static_cast<std::size_t>(t_stride_) * t_rows_, 0);
@@ -101,18 +105,21 @@ void NccMatcher::match(const cv::Mat& window, cv::Mat& result) {
   std::int64_t cross[kBlock];
   for (int y = 0; y < out_rows; ++y) {
     float* out = result.ptr<float>(y);
-    const std::size_t top = static_cast<std::size_t>(y) * stride, bottom = top + static_cast<std::size_t>(t_rows_) * stride;
+    const std::size_t top = static_cast<std::size_t>(y) * stride,
+                      bottom = top + static_cast<std::size_t>(t_rows_) * stride;
     const std::int16_t* w_row = window_.data() + static_cast<std::size_t>(y) * w_stride;
     for (int x0 = 0; x0 < out_cols; x0 += kBlock) {
       const int block = std::min(kBlock, out_cols - x0);
-      if (block == kBlock) cross_sums<kBlock>(templ_.data(), t_stride_, w_row + x0, w_stride, t_rows_, t_stride_, cross);
+      if (block == kBlock)
+        cross_sums<kBlock>(templ_.data(), t_stride_, w_row + x0, w_stride, t_rows_, t_stride_, cross);
       else
         for (int p = 0; p < block; ++p)
           cross_sums<1>(templ_.data(), t_stride_, w_row + x0 + p, w_stride, t_rows_, t_stride_, cross + p);
       for (int p = 0; p < block; ++p) {
         const int x = x0 + p;
         const auto box = [&](const auto& s) {
-          return static_cast<double>(s[bottom + x + t_cols_] - s[bottom + x] - s[top + x + t_cols_] + s[top + x]);
+          return static_cast<double>(s[bottom + x + t_cols_] - s[bottom + x] - s[top + x + t_cols_] +
+                                     s[top + x]);
         };
         const double w_sum = box(sum_), w_sum2 = box(sum2_);
         const double w_var = w_sum2 - w_sum * w_sum / n;  // n × variance of the window

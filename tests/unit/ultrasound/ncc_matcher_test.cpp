@@ -58,6 +58,13 @@ TEST(NccMatcher, SmoothedSpeckleAndSubWindowViews) {
   expect_same_map(smooth(cv::Rect(30, 25, 53, 53)), smooth(cv::Rect(40, 38, 33, 33)).clone());
 }
 
+// Bright and wide enough that int32 lanes summed over all rows would overflow (2·50·375·255² > 2³¹).
+TEST(NccMatcher, LargeBrightTemplateDoesNotOverflow) {
+  std::mt19937_64 rng(6);
+  const cv::Mat window = random_image(52, 3004, rng, 200, 255);
+  expect_same_map(window, window(cv::Rect(2, 1, 3000, 50)).clone());
+}
+
 TEST(NccMatcher, FlatWindowOrTemplateGivesZero) {
   std::mt19937_64 rng(5);
   cv::Mat window = random_image(40, 40, rng);

@@ -27,13 +27,13 @@ class NccMatcher {
 
  private:
   int t_cols_ = 0, t_rows_ = 0;
-  int t_stride_ = 0;                     // t_cols_ rounded up to the vector width
-  std::vector<std::int16_t> templ_;      // row-major t_rows_ × t_stride_, zero-padded
-  double t_sum_ = 0.0;                   // Σ T
-  double t_norm_ = 0.0;                  // sqrt(Σ T'²)
-  std::vector<std::int16_t> window_;     // row-major copy of the window
-  std::vector<std::int32_t> sum_;        // integral of I, (rows + 1) × (cols + 1)
-  std::vector<std::int64_t> sum2_;       // integral of I²
+  int t_stride_ = 0;                  // t_cols_ rounded up to the vector width
+  std::vector<std::int16_t> templ_;   // row-major t_rows_ × t_stride_, zero-padded
+  double t_sum_ = 0.0;                // Σ T
+  double t_norm_ = 0.0;               // sqrt(Σ T'²)
+  std::vector<std::int16_t> window_;  // row-major copy of the window
+  std::vector<std::int32_t> sum_;     // integral of I, (rows + 1) × (cols + 1)
+  std::vector<std::int64_t> sum2_;    // integral of I²
 };
 
 }  // namespace nsteer::ultrasound::detail
