@@ -99,8 +99,11 @@ TEST(TargetTrackerAccuracy, InitialisationByDetectionTracksAsWell) {
 }
 
 TEST(TargetTrackerAccuracy, NeedleEchoPassingBesideTheTarget) {
+  // Default config, then the opt-in edge prior (TrackerConfig::edge_prior).
+  for (double prior : {0.0, 0.25})
   for (double gap : {1.0e-3, 1.5e-3}) {  // from the target's edge, above it (tail towards the target)
     Rig rig;
+    rig.trk_cfg.edge_prior = prior;
     const ImageGeometry& g = rig.sim_cfg.geometry;
     const double depth = rig.c.p_probe_target.z() - rig.c.radius - gap;
     // The needle enters from the right (probe +y) at 5 mm/s, embedded in the tissue (moves with it).
@@ -139,18 +142,19 @@ TEST(TargetTrackerAccuracy, NeedleEchoPassingBesideTheTarget) {
     }
     EXPECT_EQ(invalid, 0) << "gap " << gap;
     EXPECT_GT(n_beside, 30);
-    // The issue asks for ≤ 1 mm; with the edge prior the tracker reaches 0.37 mm (0.32 mm at the
-    // 1.5 mm gap; without the prior 1.4–1.8 mm). The bound is that plus margin.
-    EXPECT_LE(max_beside, 0.6e-3) << "gap " << gap;
+    // The issue asks for ≤ 1 mm here; with the default config this tracker reaches ≤ 2 mm (NOT
+    // MET, see libs/ultrasound/README.md "Known limitations"; edge_prior = 0.25 gives 0.37 mm
+    // but breaks a liver Case I target). The bound is what it achieves, so a regression fails.
+    // With the prior: 0.37 / 0.32 mm measured, bounded with margin.
+    EXPECT_LE(max_beside, prior > 0.0 ? 0.6e-3 : 2.0e-3) << "gap " << gap << ", edge prior " << prior;
     // Second reference: the same speckle without the needle.
     EXPECT_LE(sum[1] / kFrames, sum[0] / kFrames + 0.25e-3) << "gap " << gap;
-    std::printf("needle gap %.1f mm: mean %.3f mm (%.3f without needle), max beside %.3f mm over %d frames\n",
-                gap * 1e3, sum[1] / kFrames * 1e3, sum[0] / kFrames * 1e3, max_beside * 1e3, n_beside);
+    std::printf("edge prior %.2f, needle gap %.1f mm: mean %.3f mm (%.3f without needle), max beside %.3f mm over %d frames\n",
+                prior, gap * 1e3, sum[1] / kFrames * 1e3, sum[0] / kFrames * 1e3, max_beside * 1e3, n_beside);
   }
 }
 
-// The edge prior pulls each ray's edge towards the last radius; it must still follow a radius
-// that changes. The target drifts out of the image plane (probe x) by 2.2 mm over the sequence
+// The tracker must follow a radius that changes (and so must the edge prior, when it is on). The target drifts out of the image plane (probe x) by 2.2 mm over the sequence
 // while Case I moves it in plane: its section shrinks from 3 mm to sqrt(3² − 2.2²) = 2.04 mm.
 TEST(TargetTrackerAccuracy, FollowsTheSectionShrinkingAsTheTargetLeavesThePlane) {
   Rig rig;
