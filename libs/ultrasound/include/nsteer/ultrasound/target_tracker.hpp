@@ -1,13 +1,18 @@
 // Target tracker: the paper's Alg. 1 ("Star" algorithm) on 2D B-mode frames.
 //
 // Per frame, from the last centre c and radius r:
-//   1. TEMPLATE_MATCHING: normalised cross-correlation (cv::TM_CCOEFF_NORMED) of the last
+//   1. TEMPLATE_MATCHING: normalised cross-correlation (TM_CCOEFF_NORMED, detail/ncc_matcher.hpp) of the last
 //      template (square patch of half side template_scale·r around c) over a search window of
 //      ± search_margin around c; sub-pixel peak by a parabola through the NCC maximum.
 //   2. N rays from the matched centre (sampled on the image smoothed by presmooth_sigma), θ_i = 2πi/N, each 2r long (TRACE_RAY).
-//   3. EDGE_DETECTION on each ray in the radius band [band_min·r, band_max·r]: the strongest
-//      step S(s) = mean(I on [s − w, s)) − mean(I on [s, s + w)) (sign by polarity; bright
-//      target: inside brighter), w = edge_window; an edge needs S ≥ min_step grey levels.
+//   3. EDGE_DETECTION on each ray in the radius band [band_min·r, band_max·r]: the step
+//      S(s) = mean(I on [s − w, s)) − mean(I on [s, s + w)) (sign by polarity; bright
+//      target: inside brighter), w = edge_window, that is strongest, optionally weighted by the
+//      edge prior exp(−½((s − r)/(edge_prior·r))²) (edge_prior > 0; never on the first frame or
+//      in detect(), where r is not yet a measured radius). The prior keeps a needle echo beside
+//      the target from winning on the rays that meet it, but it is off by default: it makes the
+//      liver Case I target of 4 mm diameter diverge (libs/ultrasound/README.md). An edge needs
+//      S ≥ min_step grey levels.
 //   4. CIRCLE_FITTING: robust least squares (circle_fit.hpp) in metric in-plane coordinates
 //      (anisotropic pixels are handled), giving the new c, r.
 //   5. EXTRACT_PIXEL_PATCH at the new centre (sub-pixel, bilinear) → new template.
@@ -33,6 +38,7 @@
 #include <opencv2/core.hpp>
 
 #include <nsteer/ultrasound/circle_fit.hpp>
+#include <nsteer/ultrasound/detail/ncc_matcher.hpp>
 #include <nsteer/ultrasound/image_geometry.hpp>
 
 namespace nsteer::ultrasound {
@@ -46,6 +52,7 @@ struct TrackerConfig {
   double band_min = 0.5;            // edge search band on each ray, × r
   double band_max = 1.5;
   double edge_window = 0.5e-3;      // m, half width w of the step filter
+  double edge_prior = 0.0;          // σ of the edge prior around the tracked radius, × r (0: off)
   double presmooth_sigma = 0.5e-3;  // m, Gaussian smoothing of the rays' region before sampling (0: none)
   double min_step = 4.0;            // grey levels, weakest accepted edge
   double detect_min_contrast = 25.0; // grey levels, disc-minus-annulus contrast a detection needs
@@ -118,7 +125,8 @@ class TargetTracker {
  private:
   // Rays + edges + fit from centre c (px) and radius r (m). Fills result_ overlays; returns the fit
   // and the confidence.
-  CircleFit star(const cv::Mat& image, const ImageGeometry& g, const Eigen::Vector2d& c_px, double r,
+  // use_prior: weight the steps by the edge prior around r (r is a tracked radius).
+  CircleFit star(const cv::Mat& image, const ImageGeometry& g, const Eigen::Vector2d& c_px, double r, bool use_prior,
                  double& confidence, double& median_step);
   bool match_template(const cv::Mat& image, Eigen::Vector2d& c_px, double& ncc);
   void extract_template(const cv::Mat& image, const Eigen::Vector2d& c_px, double r_px);
@@ -137,6 +145,7 @@ class TargetTracker {
   int rays_inside_ = 0;               // rays of the last star() whose band lies inside the image
   int search_margin_px_ = 10;
   cv::Mat template_;                 // CV_8UC1
+  detail::NccMatcher matcher_;       // NCC of template_ (TM_CCOEFF_NORMED)
   cv::Mat ncc_map_;                  // CV_32F
   cv::Mat smooth_;                   // CV_8UC1, smoothed around the rays
   TrackResult result_;
@@ -146,6 +155,7 @@ class TargetTracker {
   std::vector<double> steps_;
   std::vector<float> profile_;
   std::vector<double> cumsum_;
+  std::vector<double> prior_weight_;      // edge prior per ray sample
 };
 
 }  // namespace nsteer::ultrasound
