@@ -65,8 +65,9 @@
           <discovery_config>
             <discoveryProtocol>CLIENT</discoveryProtocol>
             <discoveryServersList>
-              <!-- The prefix of `fastdds discovery -i 0`. The locator is a placeholder: the
-                   launch file's discovery_server (or $NSTEER_DISCOVERY_SERVER) replaces it. -->
+              <!-- The prefix of `fastdds discovery -i 0`. The locator is the default, a server on
+                   this host; the launch file's discovery_server (or $NSTEER_DISCOVERY_SERVER)
+                   replaces it. -->
               <RemoteServer prefix="44.53.00.5f.45.50.52.4f.53.49.4d.41">
                 <metatrafficUnicastLocatorList>
                   <locator>
@@ -101,8 +102,9 @@
           <discovery_config>
             <discoveryProtocol>SUPER_CLIENT</discoveryProtocol>
             <discoveryServersList>
-              <!-- The prefix of `fastdds discovery -i 0`. The locator is a placeholder: the
-                   launch file's discovery_server (or $NSTEER_DISCOVERY_SERVER) replaces it. -->
+              <!-- The prefix of `fastdds discovery -i 0`. The locator is the default, a server on
+                   this host; the launch file's discovery_server (or $NSTEER_DISCOVERY_SERVER)
+                   replaces it. -->
               <RemoteServer prefix="44.53.00.5f.45.50.52.4f.53.49.4d.41">
                 <metatrafficUnicastLocatorList>
                   <locator>

@@ -4,7 +4,8 @@
 // The server's address is part of the deployment, so it comes from the launch file
 // (`discovery_server: {host: cell_pc, port: 11811}`); `nsteer launch` also exports it as
 // $NSTEER_DISCOVERY_SERVER ("ADDRESS:PORT") for participants that do not read the launch file
-// (recorder, `nsteer topic`). The XML's locator is only a placeholder.
+// (recorder, `nsteer topic`). With neither, the XML's locator is used: a server on this host
+// (127.0.0.1:11811).
 //
 //   fdds::DomainParticipantQos qos = ...from the profile...;
 //   apply_discovery_server(qos, "discovery_client", "10.231.0.12:11811");  // "" = $NSTEER_DISCOVERY_SERVER
