@@ -38,7 +38,7 @@ add_custom_command(
   COMMENT "Embedding IDL texts"
   VERBATIM)
 
-add_library(nsteer_msgs STATIC ${gen_sources} ${idl_text_cpp} src/type_registry.cpp src/eigen_adapters.cpp)
+add_library(nsteer_msgs STATIC ${gen_sources} ${idl_text_cpp} src/type_registry.cpp src/eigen_adapters.cpp src/names.cpp)
 # Generated code is eProsima's, not ours: no -Werror on it, but our own sources keep it.
 set_source_files_properties(${gen_sources} PROPERTIES COMPILE_OPTIONS "-w")
 set_source_files_properties(src/type_registry.cpp src/eigen_adapters.cpp PROPERTIES COMPILE_OPTIONS "${NSTEER_WARNINGS}")

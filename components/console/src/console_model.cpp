@@ -1,5 +1,7 @@
 #include <nsteer/console/console_model.hpp>
 
+#include <nsteer/msgs/names.hpp>
+
 #include <cmath>
 #include <utility>
 
@@ -36,22 +38,6 @@ json series_json(const std::deque<PlotPoint>& series, Nanos now) {
 }
 
 }  // namespace
-
-std::string_view phase_name(nsteer::control::Phase phase) {
-  using nsteer::control::Phase;
-  switch (phase) {
-    case Phase::PHASE_IDLE: return "IDLE";
-    case Phase::PHASE_ARMED: return "ARMED";
-    case Phase::PHASE_ALIGN: return "ALIGN";
-    case Phase::PHASE_INSERT: return "INSERT";
-    case Phase::PHASE_REACHED: return "REACHED";
-    case Phase::PHASE_RETRACT: return "RETRACT";
-    case Phase::PHASE_HOLD: return "HOLD";
-    case Phase::PHASE_STOP: return "STOP";
-    case Phase::PHASE_FAULT: return "FAULT";
-  }
-  return "UNKNOWN";
-}
 
 std::string_view state_name(nsteer::system::NodeState state) {
   using nsteer::system::NodeState;
@@ -233,7 +219,7 @@ std::string ConsoleModel::state_json(Nanos now, bool token_required, std::uint64
       tasks.push_back(json::array({c.task_names()[i], i < c.task_values().size() ? c.task_values()[i] : NAN}));
     }
     s["status"] = {{"seq", c.seq()},
-                   {"phase", phase_name(c.phase())},
+                   {"phase", msgs::phase_name(c.phase())},
                    {"reason", c.reason()},
                    {"z_t", c.z_t()},
                    {"theta", c.theta()},

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include <nsteer/msgs/eigen.hpp>
+#include <nsteer/msgs/names.hpp>
 #include <nsteer/runtime/component.hpp>
 #include <nsteer/schema/json.hpp>
 
@@ -18,21 +19,6 @@ using runtime::Range;
 using runtime::Severity;
 
 namespace {
-
-const char* phase_name(Phase p) {
-  switch (p) {
-    case Phase::PHASE_IDLE: return "IDLE";
-    case Phase::PHASE_ARMED: return "ARMED";
-    case Phase::PHASE_ALIGN: return "ALIGN";
-    case Phase::PHASE_INSERT: return "INSERT";
-    case Phase::PHASE_REACHED: return "REACHED";
-    case Phase::PHASE_RETRACT: return "RETRACT";
-    case Phase::PHASE_HOLD: return "HOLD";
-    case Phase::PHASE_STOP: return "STOP";
-    case Phase::PHASE_FAULT: return "FAULT";
-  }
-  return "?";
-}
 
 std::string fixed(double v, int digits) {
   char buf[64];
@@ -145,14 +131,15 @@ void InsertionRunnerNode::on_status(const nsteer::control::ControllerStatus& s) 
   if (phase_ && *phase_ == s.phase()) return;
   const bool was_retracting = phase_ && *phase_ == Phase::PHASE_RETRACT;
   phase_ = s.phase();
-  std::string line = fixed(since_start(), 2) + " s: " + phase_name(s.phase());
+  std::string line = fixed(since_start(), 2) + " s: " + std::string(msgs::phase_name(s.phase()));
   if (!s.reason().empty()) line += " (" + s.reason() + ")";
   result_.phases.push_back(line);
   ctx_.event(Severity::info, "phase " + line);
   if (s.phase() == Phase::PHASE_REACHED) {
     finish(true, s.reason().empty() ? "target reached" : s.reason());
   } else if (s.phase() == Phase::PHASE_FAULT || s.phase() == Phase::PHASE_STOP) {
-    finish(false, std::string("controller ") + phase_name(s.phase()) + (s.reason().empty() ? "" : ": " + s.reason()));
+    finish(false, "controller " + std::string(msgs::phase_name(s.phase())) +
+                      (s.reason().empty() ? "" : ": " + s.reason()));
   } else if (was_retracting && s.phase() == Phase::PHASE_IDLE) {
     // The safe-state ladder retracted the needle (e.g. tracking lost) and it is out: the run is over.
     finish(false, "needle retracted" + (s.reason().empty() ? std::string() : ": " + s.reason()));

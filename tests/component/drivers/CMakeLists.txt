@@ -1,3 +1,5 @@
+# Every test here includes tests/support/include/nsteer/testing/component_checks.hpp (via support.hpp).
+include_directories(${CMAKE_SOURCE_DIR}/tests/support/include)
 nsteer_add_test(drivers_ft_sensor_test SOURCES ft_sensor_test.cpp
   DEPS "$<LINK_LIBRARY:WHOLE_ARCHIVE,nsteer_ft_sensor_node>" nsteer::fakes LABELS drivers component TIMEOUT 60)
 nsteer_add_test(drivers_em_tracker_test SOURCES em_tracker_test.cpp

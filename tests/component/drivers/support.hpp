@@ -4,8 +4,6 @@
 
 #include <chrono>
 #include <cstdlib>
-#include <fstream>
-#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -14,6 +12,7 @@
 
 #include <nsteer/msgs/types.hpp>
 #include <nsteer/runtime/sim_executor.hpp>
+#include <nsteer/testing/component_checks.hpp>
 
 namespace nsteer::drivers_test {
 
@@ -47,27 +46,14 @@ bool run_realtime_until(runtime::SimExecutor& sim, Pred pred, runtime::Nanos lim
   return pred();
 }
 
-inline std::string read_readme(const std::string& component) {
-  const char* root = std::getenv("NSTEER_SOURCE_DIR");
-  if (root == nullptr) return {};
-  std::ifstream in(std::string(root) + "/components/" + component + "/README.md");
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 // Every declared topic appears in the README's topic table with its direction.
 inline void expect_readme_lists(const std::string& component, const std::vector<runtime::TopicDecl>& declared) {
-  const std::string readme = read_readme(component);
-  if (readme.empty()) {
-    ADD_FAILURE() << "components/" << component << "/README.md not found (is NSTEER_SOURCE_DIR set?)";
+  const char* root = std::getenv("NSTEER_SOURCE_DIR");
+  if (root == nullptr) {
+    ADD_FAILURE() << "NSTEER_SOURCE_DIR not set (run through ctest)";
     return;
   }
-  for (const auto& d : declared) {
-    const std::string row = std::string(d.direction == runtime::Direction::write ? "| writes | `" : "| reads | `") +
-                            d.topic + "`";
-    EXPECT_NE(readme.find(row), std::string::npos) << component << " README lacks the row \"" << row << "\"";
-  }
+  testing::expect_readme_lists_topics(std::string(root) + "/components/" + component + "/README.md", declared);
 }
 
 inline bool has_event(const runtime::SimExecutor& sim, const std::string& part) {

@@ -9,6 +9,8 @@
 
 #include <gtest/gtest.h>
 
+#include <nsteer/testing/component_checks.hpp>
+
 #include <nsteer/msgs/eigen.hpp>
 #include <nsteer/msgs/types.hpp>
 #include <nsteer/runtime/component.hpp>
@@ -173,38 +175,19 @@ TEST(InsertionRunner, TimeoutEndsTheRun) {
 }
 
 TEST(InsertionRunner, BadParametersNameTheKey) {
-  for (const auto& [text, key] : std::vector<std::pair<std::string, std::string>>{
-           {"{start_after_s: -1}", "start_after_s"},
-           {"{timeout_s: .nan}", "timeout_s"},
-           {"{trace_rate_hz: 0}", "trace_rate_hz"},
-           {"{required_nodes: 3}", "required_nodes"},
-           {"{unknown_key: 1}", "unknown_key"}}) {
-    runtime::SimExecutor exec;
-    YAML::Node p = params(text);
-    runtime::ParamReader r(p, "test.yaml", "runner");
-    try {
-      exec.add_component({"runner", "insertion_runner", "", "sim"}, r);
-      ADD_FAILURE() << text << " was accepted";
-    } catch (const runtime::ConfigError& e) {
-      EXPECT_NE(std::string(e.what()).find(key), std::string::npos) << e.what();
-    }
-  }
+  nsteer::testing::expect_bad_params_name_the_key("insertion_runner", "", {
+      {"{start_after_s: -1}", "start_after_s"},
+      {"{timeout_s: .nan}", "timeout_s"},
+      {"{trace_rate_hz: 0}", "trace_rate_hz"},
+      {"{required_nodes: 3}", "required_nodes"},
+      {"{unknown_key: 1}", "unknown_key"}});
 }
 
 TEST(InsertionRunner, ReadmeListsTheDeclaredTopics) {
-  std::ifstream in(NSTEER_IR_README);
-  std::stringstream s;
-  s << in.rdbuf();
-  ASSERT_FALSE(s.str().empty()) << NSTEER_IR_README;
   runtime::SimExecutor exec;
   auto& ctx = exec.make_context({"runner", "insertion_runner", "", "sim"});
   InsertionRunnerNode node(ctx, InsertionRunnerNode::Params{});
-  ASSERT_FALSE(ctx.declared().empty());
-  for (const auto& d : ctx.declared()) {
-    const std::string row =
-        std::string(d.direction == runtime::Direction::write ? "| writes | `" : "| reads | `") + d.topic + "`";
-    EXPECT_NE(s.str().find(row), std::string::npos) << "README lacks " << row;
-  }
+  nsteer::testing::expect_readme_lists_topics(NSTEER_IR_README, ctx.declared());
 }
 
 }  // namespace

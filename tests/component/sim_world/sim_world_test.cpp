@@ -7,6 +7,8 @@
 
 #include <gtest/gtest.h>
 
+#include <nsteer/testing/component_checks.hpp>
+
 #include <nsteer/msgs/eigen.hpp>
 #include <nsteer/msgs/types.hpp>
 #include <nsteer/runtime/component.hpp>
@@ -88,38 +90,19 @@ TEST(SimWorld, NonFiniteActuatorStatesAreRejectedWithAnEvent) {
 }
 
 TEST(SimWorld, BadParametersNameTheKey) {
-  for (const auto& [text, key] : std::vector<std::pair<std::string, std::string>>{
-           {"{phantom: kidney}", "phantom"},
-           {"{target_radius_mm: 0}", "target_radius_mm"},
-           {"{rate_hz: 5}", "rate_hz"},
-           {"{target_mm: [1, 2]}", "target_mm"},
-           {"{needle_support: glued}", "needle_support"}}) {
-    runtime::SimExecutor exec;
-    YAML::Node p = YAML::Load(text);
-    runtime::ParamReader r(p, "test.yaml", "sim_world");
-    try {
-      exec.add_component({"sim_world", "sim_world", "", "sim"}, r);
-      ADD_FAILURE() << text << " was accepted";
-    } catch (const runtime::ConfigError& e) {
-      EXPECT_NE(std::string(e.what()).find(key), std::string::npos) << e.what();
-    }
-  }
+  nsteer::testing::expect_bad_params_name_the_key("sim_world", "", {
+      {"{phantom: kidney}", "phantom"},
+      {"{target_radius_mm: 0}", "target_radius_mm"},
+      {"{rate_hz: 5}", "rate_hz"},
+      {"{target_mm: [1, 2]}", "target_mm"},
+      {"{needle_support: glued}", "needle_support"}});
 }
 
 TEST(SimWorld, ReadmeListsTheDeclaredTopics) {
-  std::ifstream in(NSTEER_SW_README);
-  std::stringstream s;
-  s << in.rdbuf();
-  ASSERT_FALSE(s.str().empty()) << NSTEER_SW_README;
   runtime::SimExecutor exec;
   auto& ctx = exec.make_context({"sim_world", "sim_world", "", "sim"});
   SimWorldNode node(ctx, SimWorldNode::Params{});
-  ASSERT_FALSE(ctx.declared().empty());
-  for (const auto& d : ctx.declared()) {
-    const std::string row =
-        std::string(d.direction == runtime::Direction::write ? "| writes | `" : "| reads | `") + d.topic + "`";
-    EXPECT_NE(s.str().find(row), std::string::npos) << "README lacks " << row;
-  }
+  nsteer::testing::expect_readme_lists_topics(NSTEER_SW_README, ctx.declared());
 }
 
 }  // namespace

@@ -117,7 +117,6 @@ class ConsoleModel {
   std::uint64_t next_event_id_ = 1;
 };
 
-std::string_view phase_name(nsteer::control::Phase phase);
 std::string_view state_name(nsteer::system::NodeState state);
 std::string_view severity_name(nsteer::common::Severity severity);
 
