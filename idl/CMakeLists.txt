@@ -20,8 +20,10 @@ endforeach()
 
 add_custom_command(
   OUTPUT ${gen_sources} ${gen_outputs}
-  COMMAND ${CMAKE_COMMAND} -E make_directory ${gen_dir}
-  COMMAND ${FASTDDSGEN} -replace -cs -typeobject -d ${gen_dir} -I ${CMAKE_CURRENT_SOURCE_DIR} ${idl_files}
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${gen_dir} ${gen_dir}/tmp
+  # -t: the preprocessed IDL goes to this build's own temporary folder; in the default (/tmp,
+  # fixed file names) two builds generating at once read each other's half-written files.
+  COMMAND ${FASTDDSGEN} -replace -cs -typeobject -t ${gen_dir}/tmp -d ${gen_dir} -I ${CMAKE_CURRENT_SOURCE_DIR} ${idl_files}
   COMMAND ${CMAKE_COMMAND} -DGEN_DIR=${gen_dir} "-DMODULES=${NSTEER_IDL_MODULES}"
           -P ${CMAKE_CURRENT_SOURCE_DIR}/strip_type_registration.cmake
   DEPENDS ${idl_files} ${CMAKE_CURRENT_SOURCE_DIR}/strip_type_registration.cmake
