@@ -58,6 +58,8 @@ SteeringControllerNode::Params SteeringControllerNode::Params::load(runtime::Par
   p.max_depth = r.optional("max_depth_m", p.max_depth, "m", "insertion depth beyond this: STOP, then RETRACT",
                            Range{1e-3, 0.3});
   p.align_tolerance = r.optional("align_tolerance_rad", p.align_tolerance, "rad", "|sigma| that ends ALIGN", Range{1e-4, 3.2});
+  p.align_theta_tolerance = r.optional("align_theta_tolerance_rad", p.align_theta_tolerance, "rad",
+                                       "and theta (tip axis to target) that ends ALIGN (pi: sigma only)", Range{1e-4, 3.2});
   p.use_measured_force = r.optional("use_measured_force", p.use_measured_force, "",
                                     "e5 rate from sensing/wrench (false: from the model)");
   p.wrench_sign = r.optional("wrench_sign", p.wrench_sign, "", "+1: sensing/wrench is the force on the needle, -1: on the sensor",
@@ -74,6 +76,8 @@ SteeringControllerNode::Params SteeringControllerNode::Params::load(runtime::Par
   c.lambda_force = r.optional("lambda_force", c.lambda_force, "1/s", "e5 gain", Range{1e-3, 100.0});
   c.lambda_method = r.optional("lambda_method", c.lambda_method, "1/s", "gain of the method 2 / 3 task", Range{1e-3, 100.0});
   c.e2_max_depth = r.optional("e2_max_depth_m", c.e2_max_depth, "m", "e2 dropped past this insertion depth", Range{0.0, 0.3});
+  c.e2_min_z_t = r.optional("e2_min_z_t_m", c.e2_min_z_t, "m", "e2 dropped while the target is less than this far ahead",
+                            Range{0.0, 0.1});
   c.lateral_force_task = r.optional("lateral_force_task", c.lateral_force_task, "", "e5 (motion compensation) on");
   c.sigma_min_distance = r.optional("sigma_min_distance_m", c.sigma_min_distance, "m",
                                     "e3 dropped while the target is closer to the tip axis", Range{0.0, 0.01});
@@ -148,6 +152,10 @@ SteeringControllerNode::Params SteeringControllerNode::Params::load(runtime::Par
                                                 "low-pass of EM tip − model tip", Range{0.01, 60.0});
     p.tip_correction_max = t.optional("max_m", p.tip_correction_max, "m",
                                       "larger EM − model differences are rejected", Range{1e-4, 0.05});
+    p.tip_correction_air_bias = t.optional("air_bias", p.tip_correction_air_bias, "",
+                                           "learn EM − model while the tip is in air and still; remove it in tissue");
+    p.tip_correction_air_samples = t.optional("air_samples", p.tip_correction_air_samples, "",
+                                              "EM samples averaged for the in-air offset", Range{1, 100000});
     t.finish();
   }
   {
@@ -352,7 +360,7 @@ void SteeringControllerNode::tick() {
   obs.target_lost = target_lost;
   const control::TargetInTip t = control::target_in_tip(model_.view().X_0_tip, meas.p_0_target);
   obs.target_reached = obs.target_valid && t.p_tip_target.z() <= 0.0;
-  obs.aligned = std::abs(t.sigma) <= params_.align_tolerance;
+  obs.aligned = std::abs(t.sigma) <= params_.align_tolerance && t.theta <= params_.align_theta_tolerance;
   obs.needle_out = model_.view().depth <= 0.0;
   machine_.update(obs, runtime::to_seconds(now));
 
@@ -390,15 +398,34 @@ void SteeringControllerNode::tick() {
 void SteeringControllerNode::on_tip_pose(const nsteer::sensing::TipPose& m) {
   if (!m.valid() || !msgs::is_finite(m.p_0_tip())) return;
   const ControllerPhase ph = machine_.phase();
+  const Eigen::Isometry3d& X_0_tip = model_.view().X_0_tip;
+  const Eigen::Vector3d p_0_em = msgs::to_eigen(m.p_0_tip());
   // Only while the needle is in the tissue and steered: outside, there is nothing to correct.
   if (model_.view().depth <= 0.0 || ph == ControllerPhase::idle || ph == ControllerPhase::fault) {
     tip_offset_0_.setZero();
     tip_offset_stamp_ = -1;
+    if (model_.view().depth <= 0.0 && model_synced_ && params_.tip_correction_air_bias) {
+      learn_air_bias(p_0_em, X_0_tip.translation());
+    } else {
+      have_air_tip_ = false;
+    }
     return;
   }
-  const Eigen::Isometry3d& X_0_tip = model_.view().X_0_tip;
+  have_air_tip_ = false;
+  if (!in_tissue_reported_) {
+    in_tissue_reported_ = true;
+    std::ostringstream s;
+    s.precision(3);
+    if (em_bias_n_ > 0) {
+      s << "tip correction: EM − model tip offset learnt in air, " << em_bias_0_.norm() * 1e3 << " mm from "
+        << em_bias_n_ << " samples, removed in tissue";
+    } else {
+      s << "tip correction: no EM sample in air (needle not still before entering the tissue); EM used as is";
+    }
+    ctx_.event(runtime::Severity::info, s.str());
+  }
   const Eigen::Vector3d z = X_0_tip.linear().col(2);
-  Eigen::Vector3d d = msgs::to_eigen(m.p_0_tip()) - X_0_tip.translation();
+  Eigen::Vector3d d = p_0_em - em_bias_0_ - X_0_tip.translation();
   d -= d.dot(z) * z;  // across the axis only: along it, the EM stamp lag would dominate
   if (!d.allFinite() || d.norm() > params_.tip_correction_max) {
     if (tip_rejected_++ % 100 == 0) {
@@ -415,6 +442,19 @@ void SteeringControllerNode::on_tip_pose(const nsteer::sensing::TipPose& m) {
     tip_offset_0_ += a * (d - tip_offset_0_);
   }
   tip_offset_stamp_ = std::max(tip_offset_stamp_, stamp);
+}
+
+void SteeringControllerNode::learn_air_bias(const Eigen::Vector3d& p_0_em, const Eigen::Vector3d& p_0_model) {
+  // Still = the model tip moved < 50 µm since the previous EM sample (< 1 mm/s at 20 Hz): then
+  // the EM stamp lag cannot show up as an offset.
+  const bool still = have_air_tip_ && (p_0_model - last_air_tip_0_).norm() < 5e-5;
+  last_air_tip_0_ = p_0_model;
+  have_air_tip_ = true;
+  in_tissue_reported_ = false;
+  const Eigen::Vector3d diff = p_0_em - p_0_model;
+  if (!still || !diff.allFinite() || diff.norm() > params_.tip_correction_max) return;
+  em_bias_n_ = std::min(em_bias_n_ + 1, params_.tip_correction_air_samples);
+  em_bias_0_ += (diff - em_bias_0_) / static_cast<double>(em_bias_n_);
 }
 
 Eigen::Vector3d SteeringControllerNode::target_now(runtime::Nanos now) {

@@ -32,6 +32,10 @@ std::string ControllerParams::invalid_reason() const {
     s << "e2_max_depth = " << e2_max_depth << ": must be finite and >= 0";
     return s.str();
   }
+  if (!(std::isfinite(e2_min_z_t) && e2_min_z_t >= 0.0)) {
+    s << "e2_min_z_t = " << e2_min_z_t << ": must be finite and >= 0";
+    return s.str();
+  }
   if (!(std::isfinite(pinv.damping) && pinv.damping >= 0.0)) {
     s << "damping = " << pinv.damping << ": must be finite and >= 0";
     return s.str();
@@ -76,8 +80,9 @@ const std::vector<const Task*>& SteeringController::select_tasks(const ModelView
   active_.clear();
   active_.push_back(&e1_);
   if (goal == Goal::insert || goal == Goal::align) {
-    if (view.depth < params_.e2_max_depth) active_.push_back(&e2_);
-    if (target_in_tip(view.X_0_tip, m.p_0_target).lateral_distance >= params_.sigma_min_distance) {
+    const TargetInTip t = target_in_tip(view.X_0_tip, m.p_0_target);
+    if (view.depth < params_.e2_max_depth && t.p_tip_target.z() >= params_.e2_min_z_t) active_.push_back(&e2_);
+    if (t.lateral_distance >= params_.sigma_min_distance) {
       active_.push_back(&e3_);
     }
   }

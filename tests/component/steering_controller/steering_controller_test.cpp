@@ -73,14 +73,16 @@ class World {
   const control::NeedleSteeringModel* controller_model = nullptr;
   int target_error_samples = 0;
 
-  World(runtime::SimExecutor& exec)
+  // The needle starts `initial_length_outside` out of the NID (the surface is 20 mm away: 24 mm
+  // = 4 mm in the tissue, below 20 mm = tip in air).
+  explicit World(runtime::SimExecutor& exec, double initial_length_outside = 0.024)
       : ctx_(exec.make_context({.name = "world", .component = "test", .backend = "", .host = "sim"})),
         truth_(needle::Model(needle::NeedleParams::biopsy_23g(), test_tissue())) {
     control::ModelInputs in = truth_.inputs();
-    for (double l = 0.012;; l = std::min(l + 0.5e-3, 0.024)) {
+    for (double l = 0.012;; l = std::min(l + 0.5e-3, initial_length_outside)) {
       in.length_outside = l;
       EXPECT_TRUE(truth_.step(in));
-      if (l >= 0.024) break;
+      if (l >= initial_length_outside) break;
     }
     p_0_target = truth_.view().X_0_tip * p_tip0_target;
     robot_ = ctx_.writer<actuation::RobotState>("actuation/robot_state", runtime::Qos::state);
@@ -253,10 +255,11 @@ class World {
 
 struct Rig {
   runtime::SimExecutor exec{{.seed = 1, .codecs = &msgs::codecs()}};
-  World world{exec};
+  World world;
   runtime::Context& ctx = exec.make_context({.name = "controller", .component = "steering_controller", .backend = "", .host = "sim"});
   Node node;
-  explicit Rig(const Node::Params& p = test_params()) : node(ctx, p) {}
+  explicit Rig(const Node::Params& p = test_params(), double initial_length_outside = 0.024)
+      : world(exec, initial_length_outside), node(ctx, p) {}
 
   // Runs until the phase is `phase` or `timeout` s pass; true when reached.
   bool run_until_phase(Phase phase, double timeout) {
@@ -313,6 +316,56 @@ TEST(SteeringController, TipCorrectionSteersTheEmMeasuredTip) {
   EXPECT_NEAR(with_true, 1e-3, 0.4e-3);  // the biased EM tip was steered onto the target
   EXPECT_LT(with_belief, 0.5e-3);
   EXPECT_LT(without_true, 0.5e-3);       // the EM is not used
+}
+
+// The EM registration residual learnt in air: the same 1 mm EM offset, but the needle starts with
+// its tip 2 mm before the surface, where the model's tip is exact. The controller learns the
+// offset there and removes it in the tissue, so the TRUE tip reaches the target; with air_bias
+// off it steers the offset EM tip as in TipCorrectionSteersTheEmMeasuredTip.
+TEST(SteeringController, TipCorrectionRemovesTheOffsetLearntInAir) {
+  auto run = [](bool air_bias) {
+    Node::Params p = test_params();
+    p.tip_correction_air_bias = air_bias;
+    Rig rig(p, 0.018);
+    rig.world.publish_tip = true;
+    EXPECT_LT(rig.world.truth().view().depth, 0.0);
+    rig.world.em_bias_0 = rig.world.truth().view().X_0_tip.linear().col(0) * 1e-3;  // 1 mm along tip x
+    rig.exec.run_for(from_seconds(2.0));  // idle, still: 40 EM samples in air
+    rig.world.command(nsteer::system::CommandKind::COMMAND_START);
+    EXPECT_TRUE(rig.run_until_phase(Phase::PHASE_REACHED, 30.0))
+        << rig.world.status.reason() << " z_t " << rig.world.status.z_t() << " depth " << rig.world.status.depth()
+        << " phase " << int(rig.world.status.phase()) << " truth z_t " << rig.world.z_t() << [&] {
+             std::ostringstream o;
+             for (std::size_t i = 0; i < rig.world.status.task_names().size(); ++i) o << " " << rig.world.status.task_names()[i] << "=" << rig.world.status.task_values()[i];
+             o << " v:";
+             for (double c : rig.world.status.command()) o << " " << c;
+             return o.str();
+           }();
+    return rig.world.lateral_error();
+  };
+  const double with_bias = run(true);
+  const double without_bias = run(false);
+  std::printf("tip correction from air: true lateral error %.3f mm with the in-air offset, %.3f mm without\n",
+              with_bias * 1e3, without_bias * 1e3);
+  EXPECT_LT(with_bias, 0.3e-3);
+  EXPECT_NEAR(without_bias, 1e-3, 0.4e-3);
+}
+
+// ALIGN ends on σ AND θ: the base aims the tip axis at the target before the needle goes in.
+TEST(SteeringController, AlignAimsTheTipAxisAtTheTargetBeforeInserting) {
+  Node::Params p = test_params();
+  p.align_timeout = 10.0;
+  p.align_theta_tolerance = 0.02;
+  Rig rig(p, 0.018);  // tip in air, as in the closed loop
+  rig.world.p_tip0_target = Eigen::Vector3d(0.003, -0.002, 0.03);  // θ = 0.12 rad at the start
+  rig.world.p_0_target = rig.world.truth().view().X_0_tip * rig.world.p_tip0_target;
+  rig.exec.run_for(from_seconds(0.2));
+  rig.world.command(nsteer::system::CommandKind::COMMAND_START);
+  ASSERT_TRUE(rig.run_until_phase(Phase::PHASE_INSERT, 10.0)) << rig.world.status.reason();
+  EXPECT_EQ(rig.world.status.reason(), "aligned: inserting");
+  EXPECT_LE(rig.world.status.theta(), 0.02 + 1e-3);
+  EXPECT_LT(rig.world.truth().view().depth, 0.0);  // aimed before entering the tissue
+  std::printf("ALIGN -> INSERT at %.2f s, theta %.4f rad\n", runtime::to_seconds(rig.exec.now()), rig.world.status.theta());
 }
 
 TEST(SteeringController, NothingMovesBeforeStart) {

@@ -85,19 +85,26 @@ struct Observed {
       if (phases[i].second == p) return reasons[i];
     return "";
   }
-  // First time from which the needle is at rest (speeds below the thresholds) until the end.
+  // First time from which the needle is at rest until the end. The truth's NID axes are the
+  // driver's encoder readings (1 µm, 1 mrad counts), so a resting axis may still flip by one count
+  // as it settles: at rest = over the trailing 20 ms each NID axis moved at most one count and
+  // the arm less than 1e-5 m/s.
   std::optional<Nanos> at_rest_from(Nanos t0) const {
+    constexpr double kInsertionCount = 1e-6, kRollCount = 1e-3;
+    const Nanos window = 20 * kMs;
     std::optional<Nanos> since;
+    std::size_t j = 0;  // first sample inside the trailing window of sample i
     for (std::size_t i = 1; i < truth.size(); ++i) {
-      if (truth[i].t < t0) continue;
-      const double dt = to_seconds(truth[i].t - truth[i - 1].t);
-      const bool rest = std::abs(truth[i].insertion - truth[i - 1].insertion) / dt < 1e-5 &&
-                        std::abs(truth[i].roll - truth[i - 1].roll) / dt < 1e-3 &&
-                        (truth[i].p_0_nid - truth[i - 1].p_0_nid).norm() / dt < 1e-5;
+      while (truth[i].t - truth[j].t > window) ++j;
+      if (truth[j].t < t0 || j == i) continue;
+      const double dt = to_seconds(truth[i].t - truth[j].t);
+      const bool rest = std::abs(truth[i].insertion - truth[j].insertion) <= kInsertionCount * 1.001 &&
+                        std::abs(truth[i].roll - truth[j].roll) <= kRollCount * 1.001 &&
+                        (truth[i].p_0_nid - truth[j].p_0_nid).norm() / dt < 1e-5;
       if (!rest)
         since.reset();
       else if (!since)
-        since = truth[i].t;
+        since = truth[j].t;  // at rest over the whole window: since its start
     }
     return since;
   }

@@ -63,6 +63,7 @@ class SteeringControllerNode : public runtime::Node {
     double max_lateral_force = 1.0;    // N, |f_lat| above it: STOP then RETRACT
     double max_depth = 0.1;            // m, insertion depth beyond it: STOP then RETRACT
     double align_tolerance = 0.1;      // rad, |σ| that ends ALIGN
+    double align_theta_tolerance = 0.02;  // rad, and θ (tip axis to target) that ends ALIGN
     bool use_measured_force = true;    // e5 rate from sensing/wrench (else from the model)
     double wrench_sign = -1.0;         // +1: sensing/wrench is the force on the needle; -1: on the sensor (as needle_estimator)
     bool delay_compensation = true;    // steer to imaging/target predicted to the present (libs/estimation)
@@ -71,6 +72,11 @@ class SteeringControllerNode : public runtime::Node {
     bool tip_correction = true;
     double tip_correction_time_constant = 1.0;  // s, first-order low-pass of the difference
     double tip_correction_max = 5e-3;           // m, larger differences are rejected (event)
+    // While the tip is out of the tissue and still, the model's tip is exact (a straight needle
+    // on the measured NID pose): EM − model there is the EM registration residual, learnt as a
+    // running mean of up to this many samples and removed from every in-tissue difference.
+    bool tip_correction_air_bias = true;
+    int tip_correction_air_samples = 200;
     estimation::TargetPredictorParams target_prediction;
     control::ControllerParams control;
     needle::NeedleParams needle = needle::NeedleParams::biopsy_23g();
@@ -124,6 +130,12 @@ class SteeringControllerNode : public runtime::Node {
   Eigen::Vector3d tip_offset_0_ = Eigen::Vector3d::Zero();  // m, F0: EM tip − model tip, across the tip axis
   runtime::Nanos tip_offset_stamp_ = -1;
   long tip_rejected_ = 0;
+  void learn_air_bias(const Eigen::Vector3d& p_0_em, const Eigen::Vector3d& p_0_model);
+  Eigen::Vector3d em_bias_0_ = Eigen::Vector3d::Zero();  // m, F0: EM − model tip learnt in air
+  int em_bias_n_ = 0;                                    // samples in em_bias_0_ (≤ air_samples)
+  Eigen::Vector3d last_air_tip_0_ = Eigen::Vector3d::Zero();
+  bool have_air_tip_ = false;  // last_air_tip_0_ holds the model tip at the previous air sample
+  bool in_tissue_reported_ = false;
   Latest<nsteer::estimation::NeedleEstimate> estimate_;
   Latest<nsteer::actuation::RobotState> robot_;
   Latest<nsteer::actuation::NidState> nid_;

@@ -4,13 +4,17 @@
 //   v = J⁺ ė_d (damped, rank-aware; pseudo_inverse.hpp) → limiter (limiter.hpp).
 //
 // Task set per goal (method task: none for ①, RemoteCentreTask for ②, NidAtInsertionTask for ③):
-//   insert:  e1 (v_tip while z_t > 0, else 0), e2 (while depth < e2_max_depth), e3, e4, e5, method
-//   align:   e1 (0), e2 (while depth < e2_max_depth), e3, e4, e5, method
+//   insert:  e1 (v_tip while z_t > 0, else 0), e2 (while depth < e2_max_depth and z_t ≥ e2_min_z_t),
+//            e3, e4, e5, method
+//   align:   e1 (0), e2 (same condition), e3, e4, e5, method
 //   hold:    e1 (0), e4, e5, method                 (target reached or lost; compensation on)
 //   retract: e1 (−v_retract), e4, e5, method        (back out along the path; compensation on)
 // e5 is dropped when disabled (params or Measurements::compensation). ė5_d uses the measured
 // lateral force when one is given, else the model's. e3 is dropped while the target is within
 // sigma_min_distance of the tip axis: σ is undefined on the axis and its Jacobian grows as 1/r.
+// e2 is dropped while the target is less than e2_min_z_t ahead: θ = atan2(r, z_t) is singular at
+// z_t → 0, where inserting further raises θ for any lateral offset, so e2 would stop e1 short of
+// a shallow target.
 //
 // Weighted least norm: the inputs mix m/s and rad/s, so v = S (J S)⁺ ė_d with S = diag(input_scale),
 // i.e. the solution minimises Σ (v_i / s_i)² among those that best fit the tasks. A small s_i
@@ -43,6 +47,7 @@ struct ControllerParams {
   double lambda_force = 20.0;     // 1/s, e5 gain (closed-loop Case III: mean lateral force 12–22 mN at 20/s, 70–180 mN at 2/s)
   double lambda_method = 5.0;     // 1/s, gain of the ② / ③ task (③ follows the moving insertion point)
   double e2_max_depth = 0.02;     // m, e2 dropped past this insertion depth
+  double e2_min_z_t = 0.005;      // m, e2 dropped while the target is less than this far ahead
   bool lateral_force_task = true; // e5 on
   double sigma_min_distance = 1e-4;  // m, e3 dropped while the target is closer to the tip axis
   // Characteristic speed of each input (m/s or rad/s), see above.
