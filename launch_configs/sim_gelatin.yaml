@@ -128,3 +128,13 @@ processes:
           start_after_s: 33.0
           timeout_s: 150.0
           run_dir: runs/demo
+  # --- operator console: open http://127.0.0.1:8080/ in a browser during the run ---
+  # Watch-and-stop only (this machine): it is not required by any node, and port 8080 taken (a
+  # second demo, another program) is no failure: it then listens on a free port and says which
+  # ("[console] [console] warn: console on http://127.0.0.1:NNNNN/: port 8080 is in use ...").
+  - name: console
+    host: laptop
+    nodes:
+      - name: console
+        component: console
+        params: {bind_address: 127.0.0.1, port: 8080, port_in_use: free_port}

@@ -86,6 +86,9 @@ const done = (code) => {
     result.state_hz_page = s1.stateHz;
     result.fetch_ms = s1.fetchMs;
     result.render_ms = s1.renderMs;
+    result.overlay_same = s1.overlaySame;
+    result.overlay_differ = s1.overlayDiffer;
+    result.overlay_text = await page.textContent('#overlay-info');
     result.tracking_text = await page.textContent('#tracking');
     result.events_rows = await page.$$eval('#events tbody tr', (rows) => rows.length);
     result.distance_text = await page.textContent('#v-distance');

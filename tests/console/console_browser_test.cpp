@@ -1,9 +1,10 @@
 // The console page in a real browser: Debian's headless chromium driven by playwright-core
 // (browser_check.cjs), against the console fed by FakeSystem. Both nodes run in a SimExecutor
 // paced to the wall clock on this thread; the HTTP server runs on its own threads as deployed.
-// Checks: a live frame within 2 s, the phase updates, STOP (keyboard) reaches system/command
-// within 200 ms, a command without the token is refused, a stale node is highlighted, state
-// updates >= 10 Hz. Keeps screenshots in <build>/test-artifacts/console/.
+// Checks: a live frame within 2 s, the phase updates, START (button, with the token) and STOP
+// (keyboard) reach system/command, STOP within 200 ms, a command without the token is refused,
+// a stale node is highlighted, state updates >= 10 Hz, STOP stays visible when scrolled, each
+// overlay is drawn over its own frame when the tracker's result comes a frame late. Keeps screenshots in <build>/test-artifacts/console/.
 // Skipped (exit 77) when chromium, node or playwright-core is missing — never passed.
 #include <nsteer/console/console_node.hpp>
 
@@ -72,7 +73,9 @@ TEST(ConsoleBrowser, LiveFramePhaseTokenStaleAndStopWithin200ms) {
   params.port = 0;
   params.token = "browser-test-token-42";
   auto& console = sim.add<ConsoleNode>({"console", "console", "", "test_host"}, params);
-  auto& fake = sim.add<testing::FakeSystem>({"fake", "fake_system", "", "test_host"}, testing::FakeSystem::Options{});
+  testing::FakeSystem::Options fake_options;
+  fake_options.target_one_frame_late = true;  // each overlay must stay on its own frame
+  auto& fake = sim.add<testing::FakeSystem>({"fake", "fake_system", "", "test_host"}, fake_options);
   // Events reported through Context::event reach system/event, as under the DDS executor.
   auto& bus = sim.make_context({"event_bus", "test", "", "test_host"});
   auto events = bus.writer<nsteer::system::Event>("system/event", runtime::Qos::event);
@@ -164,6 +167,10 @@ TEST(ConsoleBrowser, LiveFramePhaseTokenStaleAndStopWithin200ms) {
   EXPECT_GE(r["state_updates_per_s"].get<double>(), 10.0);
   EXPECT_GE(r["frames_per_s"].get<double>(), 7.0) << "imaging rate 9 Hz";
   EXPECT_NE(r["tracking_text"].get<std::string>().find("TRACKING"), std::string::npos);
+  // The tracker's result comes one frame late: every overlay drawn is of its own frame.
+  EXPECT_GT(r["overlay_same"].get<int>(), 10);
+  EXPECT_EQ(r["overlay_differ"], 0);
+  EXPECT_EQ(r["overlay_text"], "overlay of this frame (stamps match)");
   EXPECT_TRUE(r["stop_visible_after_scroll"].get<bool>());
 
   // Exactly the tokened START and the keyboard STOP reached system/command.

@@ -116,6 +116,65 @@ TEST(ConsoleHttp, ImageIsServedAsJpegOfTheLatestFrame) {
   ASSERT_GE(r->body.size(), 4u);
   EXPECT_EQ(static_cast<unsigned char>(r->body[0]), 0xFF);  // JPEG SOI marker
   EXPECT_EQ(static_cast<unsigned char>(r->body[1]), 0xD8);
+  // A kept frame by its seq (the page asks for the one the overlay belongs to), with its stamp;
+  // one no longer kept gives the frame shown.
+  auto first = rig.client->Get("/api/image?seq=0");
+  ASSERT_TRUE(first);
+  EXPECT_EQ(first->status, 200);
+  EXPECT_EQ(first->get_header_value("X-Image-Seq"), "0");
+  EXPECT_EQ(first->get_header_value("X-Image-Stamp"), "0");
+  auto gone = rig.client->Get("/api/image?seq=77");
+  ASSERT_TRUE(gone);
+  EXPECT_EQ(gone->get_header_value("X-Image-Seq"), "1");
+  EXPECT_EQ(rig.get("/api/image?seq=-1"), 400);
+  EXPECT_EQ(rig.get("/api/image?seq=abc"), 400);
+}
+
+// A port another process listens on is never shared (httplib's default SO_REUSEPORT would let
+// a second console bind it and take half the connections): an error, or with
+// port_in_use: free_port another port, said in an event.
+TEST(ConsoleHttp, PortInUseIsAnErrorOrAnotherFreePort) {
+  Rig first(ConsoleNode::Params{});
+  const int taken = first.console->port();
+  runtime::SimExecutor sim{{.seed = 2, .codecs = &nsteer::msgs::codecs()}};
+  ConsoleNode::Params p;
+  p.port = taken;
+  try {
+    sim.add<ConsoleNode>({"second", "console", "", "test"}, p);
+    ADD_FAILURE() << "a second console bound port " << taken;
+  } catch (const runtime::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find(std::to_string(taken)), std::string::npos) << e.what();
+  }
+  // Also against a listener that is not a console (no SO_REUSEPORT, no SO_REUSEADDR).
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  ASSERT_EQ(::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
+  ASSERT_EQ(::listen(fd, 1), 0);
+  socklen_t len = sizeof a;
+  ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
+  p.port = ntohs(a.sin_port);
+  EXPECT_THROW(sim.add<ConsoleNode>({"third", "console", "", "test"}, p), runtime::ConfigError);
+
+  p.port = taken;
+  p.free_port_if_in_use = true;
+  auto& fallback = sim.add<ConsoleNode>({"fourth", "console", "", "test"}, p);
+  sim.run_for(kMs);
+  EXPECT_GT(fallback.port(), 0);
+  EXPECT_NE(fallback.port(), taken);
+  bool said = false;
+  for (const auto& e : sim.events()) {
+    said |= e.node == "fourth" && e.text.find("port " + std::to_string(taken) + " is in use") != std::string::npos &&
+            e.text.find(":" + std::to_string(fallback.port()) + "/") != std::string::npos;
+  }
+  EXPECT_TRUE(said);
+  httplib::Client c("127.0.0.1", fallback.port());
+  auto page = c.Get("/");
+  ASSERT_TRUE(page);
+  EXPECT_EQ(page->status, 200);
+  EXPECT_EQ(first.get("/api/events?since=0"), 200) << "the first console still serves its port";
+  ::close(fd);
 }
 
 TEST(ConsoleHttp, BadCommandRequestsGetStatusCodesAndNothingReachesTheController) {

@@ -209,6 +209,85 @@ TEST(ConsoleNode, LateralForcePlotIsTheMeanMagnitudePerBin) {
   EXPECT_NEAR(series.front().value, 0.0075, 1e-12);  // mean of 5 mN and 10 mN
 }
 
+nsteer::imaging::UsImage image_at(std::uint32_t seq, Nanos stamp) {
+  nsteer::imaging::UsImage m;
+  m.seq(seq);
+  m.stamp(stamp);
+  m.width(2);
+  m.height(2);
+  m.encoding(nsteer::imaging::PixelEncoding::ENCODING_MONO8);
+  m.data(std::vector<std::uint8_t>(4, static_cast<std::uint8_t>(seq)));
+  return m;
+}
+
+nsteer::imaging::Target target_at(std::uint32_t seq, Nanos stamp) {
+  nsteer::imaging::Target t;
+  t.seq(seq);
+  t.stamp(stamp);
+  t.valid(true);
+  t.center_px().u(10.0 + seq);
+  return t;
+}
+
+// The overlay is drawn over the frame it was found in (Target.stamp == UsImage.stamp), not over
+// the newest frame; when no kept frame matches, the state says by how much they differ.
+TEST(ConsoleModel, OverlayIsPairedWithTheFrameWhoseStampItCarries) {
+  ConsoleModel m(ModelOptions{});  // 8 frames kept, 0.5 s lag at most
+  const Nanos T = 110 * kMs;       // imaging period
+  const Nanos t0 = 1'000 * kMs;
+  auto shown = [&] { return json::parse(m.state_json(t0 + 10 * T, false, 0, 0)); };
+
+  EXPECT_TRUE(shown()["image"].is_null());
+  ASSERT_TRUE(m.on_image(image_at(0, t0), t0 + 10 * kMs, nullptr));
+  EXPECT_EQ(shown()["image"]["seq"], 0) << "no target: the newest frame";
+  EXPECT_TRUE(shown()["target"].is_null());
+
+  // The tracker is one frame behind: frame 1 is newest, the target of frame 0 just came.
+  ASSERT_TRUE(m.on_image(image_at(1, t0 + T), t0 + T + 10 * kMs, nullptr));
+  m.on_target(target_at(0, t0), t0 + T + 20 * kMs);
+  json s = shown();
+  EXPECT_EQ(s["image"]["seq"], 0) << "the frame the target was found in";
+  EXPECT_EQ(s["image"]["newest_seq"], 1);
+  EXPECT_EQ(s["target"]["seq"], 0);
+  EXPECT_TRUE(s["target"]["same_frame"].get<bool>());
+  EXPECT_EQ(s["target"]["frame_offset_s"].get<double>(), 0.0);
+  EXPECT_EQ(m.frame()->seq, 0u);
+  EXPECT_EQ(m.frames().size(), 2u);
+
+  // A target that arrives before its frame is kept until the frame comes.
+  m.on_target(target_at(2, t0 + 2 * T), t0 + 2 * T + 5 * kMs);
+  EXPECT_EQ(shown()["image"]["seq"], 0) << "target 2's frame not here yet: still the last pair";
+  ASSERT_TRUE(m.on_image(image_at(2, t0 + 2 * T), t0 + 2 * T + 10 * kMs, nullptr));
+  s = shown();
+  EXPECT_EQ(s["image"]["seq"], 2);
+  EXPECT_EQ(s["target"]["seq"], 2);
+  EXPECT_TRUE(s["target"]["same_frame"].get<bool>());
+
+  // The tracker stops: frames 3..6 (up to 4T = 0.44 s newer) still show the last pair, frame 7
+  // (0.55 s newer) is shown with the old target, which then says it is 550 ms older.
+  for (std::uint32_t k = 3; k <= 6; ++k) {
+    ASSERT_TRUE(m.on_image(image_at(k, t0 + k * T), t0 + k * T + 10 * kMs, nullptr));
+    EXPECT_EQ(shown()["image"]["seq"], 2) << "frame " << k;
+  }
+  ASSERT_TRUE(m.on_image(image_at(7, t0 + 7 * T), t0 + 7 * T + 10 * kMs, nullptr));
+  s = shown();
+  EXPECT_EQ(s["image"]["seq"], 7);
+  EXPECT_EQ(s["target"]["seq"], 2);
+  EXPECT_FALSE(s["target"]["same_frame"].get<bool>());
+  EXPECT_NEAR(s["target"]["frame_offset_s"].get<double>(), -0.55, 1e-12);
+  EXPECT_EQ(s["target"]["latest_seq"], 2);
+
+  // Only the last 8 frames are kept; the tracker resumes on frame 8.
+  ASSERT_TRUE(m.on_image(image_at(8, t0 + 8 * T), t0 + 8 * T + 10 * kMs, nullptr));
+  EXPECT_EQ(m.frames().size(), 8u);
+  EXPECT_EQ(m.frames().front()->seq, 1u);
+  m.on_target(target_at(8, t0 + 8 * T), t0 + 8 * T + 30 * kMs);
+  s = shown();
+  EXPECT_EQ(s["image"]["seq"], 8);
+  EXPECT_TRUE(s["target"]["same_frame"].get<bool>());
+  EXPECT_EQ(s["target"]["center_px"][0], 18.0) << "the target of that frame, not an older one";
+}
+
 TEST(ConsoleNode, ImageWithWrongSizeIsNotShownAndReported) {
   Rig rig;
   nsteer::imaging::UsImage m;

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdint>
 #include <mutex>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
@@ -43,6 +44,9 @@ class FakeSystem : public runtime::Node {
     double silent_after = 2.0;   // s, em_tracker's last heartbeat
     int width = 320;
     int height = 240;
+    // The tracker's result for a frame is published with the next frame (as a tracker slower
+    // than nothing does): the console must pair it with its own frame, not the newest one.
+    bool target_one_frame_late = false;
   };
 
   FakeSystem(runtime::Context& ctx, Options options) : ctx_(ctx), o_(options) {
@@ -119,6 +123,10 @@ class FakeSystem : public runtime::Node {
   }
 
   void publish_image() {
+    if (pending_target_) {
+      target_out_.write(std::move(*pending_target_));
+      pending_target_.reset();
+    }
     const cv::Mat& bg = backgrounds_[frame_ % backgrounds_.size()];
     cv::Mat img = bg.clone();
     const cv::Point c(static_cast<int>(std::lround(target_u())), static_cast<int>(std::lround(target_v())));
@@ -128,8 +136,9 @@ class FakeSystem : public runtime::Node {
     const int tip_u = static_cast<int>(20 + depth_ * 4000.0);
     cv::line(img, {0, c.y + 40}, {tip_u, c.y + 40 - tip_u / 40}, cv::Scalar(250), 2, cv::LINE_AA);
 
+    const runtime::Nanos stamp = ctx_.now();
     nsteer::imaging::UsImage m;
-    m.stamp(ctx_.now());
+    m.stamp(stamp);
     m.width(static_cast<std::uint32_t>(o_.width));
     m.height(static_cast<std::uint32_t>(o_.height));
     m.pixel_spacing_u(0.2e-3);
@@ -139,7 +148,7 @@ class FakeSystem : public runtime::Node {
     image_out_.write(std::move(m));
 
     nsteer::imaging::Target t;
-    t.stamp(ctx_.now());
+    t.stamp(stamp);  // acquisition time of its image
     t.valid(true);
     t.confidence(0.9);
     t.center_px().u(target_u());
@@ -160,7 +169,11 @@ class FakeSystem : public runtime::Node {
       t.edges_px().push_back(edge);
       t.edge_inlier().push_back(i % 7 != 3);
     }
-    target_out_.write(std::move(t));
+    if (o_.target_one_frame_late) {
+      pending_target_ = std::move(t);
+    } else {
+      target_out_.write(std::move(t));
+    }
     ++frame_;
   }
 
@@ -242,6 +255,7 @@ class FakeSystem : public runtime::Node {
   Options o_;
   runtime::Writer<nsteer::imaging::UsImage> image_out_;
   runtime::Writer<nsteer::imaging::Target> target_out_;
+  std::optional<nsteer::imaging::Target> pending_target_;
   runtime::Writer<nsteer::control::ControllerStatus> status_out_;
   runtime::Writer<nsteer::estimation::NeedleEstimate> estimate_out_;
   runtime::Writer<nsteer::sensing::Wrench> wrench_out_;

@@ -2,6 +2,7 @@
 
 #include <nsteer/msgs/names.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <utility>
 
@@ -87,6 +88,7 @@ bool ConsoleModel::on_image(const nsteer::imaging::UsImage& m, Nanos now, std::s
   auto frame = std::make_shared<Frame>();
   frame->seq = m.seq();
   frame->stamp = m.stamp();
+  frame->received = now;
   frame->width = m.width();
   frame->height = m.height();
   if (bytes_per_pixel == 1) {
@@ -97,13 +99,40 @@ bool ConsoleModel::on_image(const nsteer::imaging::UsImage& m, Nanos now, std::s
   }
   smooth_rate(image_rate_hz_, image_received_, now);
   image_received_ = now;
-  frame_ = std::move(frame);
+  frames_.push_back(std::move(frame));
+  while (frames_.size() > std::max<std::size_t>(options_.frame_history, 1)) frames_.pop_front();
   return true;
 }
 
 void ConsoleModel::on_target(const nsteer::imaging::Target& m, Nanos now) {
   target_ = m;
   target_received_ = now;
+  targets_.push_back(m);
+  while (targets_.size() > std::max<std::size_t>(options_.frame_history, 1)) targets_.pop_front();
+}
+
+ConsoleModel::Shown ConsoleModel::shown() const {
+  Shown s;
+  if (frames_.empty()) {
+    s.target = target_ ? &*target_ : nullptr;
+    return s;
+  }
+  const auto& newest = frames_.back();
+  const Nanos max_lag = runtime::from_seconds(options_.max_overlay_lag);
+  for (auto f = frames_.rbegin(); f != frames_.rend() && newest->stamp - (*f)->stamp <= max_lag; ++f) {
+    for (auto t = targets_.rbegin(); t != targets_.rend(); ++t) {
+      if (t->stamp() == (*f)->stamp) {
+        s.frame = *f;
+        s.target = &*t;
+        s.same_frame = true;
+        return s;
+      }
+    }
+  }
+  s.frame = newest;
+  s.target = target_ ? &*target_ : nullptr;
+  s.same_frame = s.target != nullptr && s.target->stamp() == newest->stamp;
+  return s;
 }
 
 void ConsoleModel::on_status(const nsteer::control::ControllerStatus& m, Nanos now) {
@@ -181,16 +210,23 @@ std::string ConsoleModel::state_json(Nanos now, bool token_required, std::uint64
   s["commands"] = {{"accepted", commands_accepted}, {"refused", commands_refused}};
   s["events_last_id"] = last_event_id();
 
-  if (frame_) {
-    s["image"] = {{"seq", frame_->seq},          {"stamp", frame_->stamp}, {"width", frame_->width},
-                  {"height", frame_->height},    {"age_s", age(now, image_received_)},
+  const Shown shown_now = shown();
+  if (shown_now.frame) {
+    const auto& f = *shown_now.frame;
+    s["image"] = {{"seq", f.seq},
+                  {"stamp", f.stamp},
+                  {"width", f.width},
+                  {"height", f.height},
+                  {"age_s", age(now, f.received)},
+                  {"newest_seq", frames_.back()->seq},
+                  {"newest_age_s", age(now, image_received_)},
                   {"rate_hz", image_rate_hz_}};
   } else {
     s["image"] = nullptr;
   }
 
-  if (target_) {
-    const auto& t = *target_;
+  if (shown_now.target) {
+    const auto& t = *shown_now.target;
     json rays = json::array(), edges = json::array(), inlier = json::array();
     for (std::size_t i = 0; i < t.rays_end_px().size() && i < kMaxOverlayPoints; ++i) rays.push_back(pixel(t.rays_end_px()[i]));
     for (std::size_t i = 0; i < t.edges_px().size() && i < kMaxOverlayPoints; ++i) edges.push_back(pixel(t.edges_px()[i]));
@@ -207,7 +243,12 @@ std::string ConsoleModel::state_json(Nanos now, bool token_required, std::uint64
                    {"edges_px", std::move(edges)},
                    {"edge_inlier", std::move(inlier)},
                    {"reason", t.reason()},
-                   {"age_s", age(now, target_received_)}};
+                   {"same_frame", shown_now.same_frame},
+                   // target stamp − image stamp (s): 0 when paired; < 0 found in an older frame
+                   {"frame_offset_s", shown_now.frame ? json(to_seconds(t.stamp() - shown_now.frame->stamp))
+                                                      : json(nullptr)},
+                   {"age_s", age(now, target_received_)},
+                   {"latest_seq", target_->seq()}};
   } else {
     s["target"] = nullptr;
   }

@@ -48,6 +48,9 @@ ConsoleNode::Params ConsoleNode::Params::load(runtime::ParamReader& r, std::stri
   p.bind_address = r.optional<std::string>("bind_address", p.bind_address, "",
                                            "IP address to listen on; anything but loopback needs allow_remote and a token");
   p.port = r.optional("port", p.port, "", "TCP port; 0 picks a free one", Range{0, 65535});
+  p.free_port_if_in_use = r.choice("port_in_use", "error", {"error", "free_port"},
+                                   "when `port` is taken: error (a ConfigError) or free_port (listen on any "
+                                   "free port, reported in an event)") == "free_port";
   p.allow_remote = r.optional("allow_remote", p.allow_remote, "",
                               "allow listening on a non-loopback address (lab network); needs a token");
   const std::string token = r.optional<std::string>("token", "", "", "secret every command must carry; prefer token_file");
@@ -132,6 +135,7 @@ ConsoleNode::ConsoleNode(runtime::Context& ctx, const Params& params)
   HttpOptions http;
   http.bind_address = params_.bind_address;
   http.port = params_.port;
+  http.free_port_if_in_use = params_.free_port_if_in_use;
   http.max_clients = static_cast<std::size_t>(params_.max_clients);
   http.max_body_bytes = static_cast<std::size_t>(params_.max_body_bytes);
   http.jpeg_quality = params_.jpeg_quality;
@@ -151,8 +155,14 @@ ConsoleNode::~ConsoleNode() {
 
 void ConsoleNode::on_start() {
   http_->start();
-  ctx_.event(Severity::info, "console on http://" + params_.bind_address + ":" + std::to_string(http_->port()) + "/" +
-                                 (gate_.token_required() ? " (token required for commands)" : ""));
+  const std::string url = "http://" + params_.bind_address + ":" + std::to_string(http_->port()) + "/";
+  const std::string token = gate_.token_required() ? " (token required for commands)" : "";
+  if (http_->fell_back()) {
+    ctx_.event(Severity::warn, "console on " + url + token + ": port " + std::to_string(params_.port) +
+                                   " is in use (port_in_use: free_port)");
+  } else {
+    ctx_.event(Severity::info, "console on " + url + token);
+  }
   ctx_.set_state(runtime::NodeState::ok);
 }
 
@@ -200,6 +210,8 @@ void ConsoleNode::publish_snapshot() {
   s.state_json = std::make_shared<const std::string>(
       model_.state_json(now, gate_.token_required(), gate_.accepted(), gate_.refused()));
   s.frame = model_.frame();
+  s.frames.reserve(model_.frames().size());
+  for (const auto& f : model_.frames()) s.frames.push_back(f);
   s.last_event_id = model_.last_event_id();
   const Snapshot previous = snapshot_.get();
   // The event list is copied only when it changed.

@@ -1,5 +1,7 @@
 #include <nsteer/console/http_server.hpp>
 
+#include <sys/socket.h>
+
 #include <algorithm>
 #include <cctype>
 #include <fstream>
@@ -138,12 +140,24 @@ HttpServer::HttpServer(HttpOptions options, SharedSnapshot& snapshot, CommandGat
     send_json(res, 200, events_to_json(*s.events, since, s.last_event_id));
   });
 
-  svr.Get("/api/image", [this](const httplib::Request&, httplib::Response& res) {
-    const auto frame = snapshot_.get().frame;
+  svr.Get("/api/image", [this](const httplib::Request& req, httplib::Response& res) {
+    const Snapshot s = snapshot_.get();
+    std::shared_ptr<const Frame> frame = s.frame;
+    if (req.has_param("seq")) {
+      const std::string text = req.get_param_value("seq");
+      if (text.empty() || text.size() > 10 || !std::all_of(text.begin(), text.end(), ::isdigit)) {
+        return send_error(res, 400, "seq must be a non-negative integer");
+      }
+      const auto seq = std::stoull(text);
+      for (const auto& f : s.frames) {
+        if (f->seq == seq) frame = f;
+      }
+    }
     if (!frame) return send_error(res, 404, "no image yet");
     const auto data = jpeg(frame);
     if (!data) return send_error(res, 500, "image encoding failed");
     res.set_header("X-Image-Seq", std::to_string(frame->seq));
+    res.set_header("X-Image-Stamp", std::to_string(frame->stamp));
     res.set_content(*data, "image/jpeg");
   });
 
@@ -172,8 +186,16 @@ HttpServer::HttpServer(HttpOptions options, SharedSnapshot& snapshot, CommandGat
   svr.Delete("/api/command", method_not_allowed);
   svr.Patch("/api/command", method_not_allowed);
 
+  svr.set_socket_options([](int sock) {
+    int yes = 1;
+    ::setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof(yes));  // restart at once after TIME_WAIT
+  });
   port_ = options_.port == 0 ? svr.bind_to_any_port(options_.bind_address)
                              : (svr.bind_to_port(options_.bind_address, options_.port) ? options_.port : -1);
+  if (port_ <= 0 && options_.port != 0 && options_.free_port_if_in_use) {
+    port_ = svr.bind_to_any_port(options_.bind_address);
+    fell_back_ = port_ > 0;
+  }
   if (port_ <= 0) {
     throw std::runtime_error("cannot listen on " + options_.bind_address + ":" + std::to_string(options_.port) +
                              " (address not local or port in use?)");

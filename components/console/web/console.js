@@ -13,7 +13,7 @@
 
   // Measured on the page (read by the browser test): state updates and frames per second.
   const stats = { stateHz: 0, imageHz: 0, states: 0, frames: 0, phase: null, lastStateAt: 0, tokenRequired: false,
-    fetchMs: 0, renderMs: 0 };
+    fetchMs: 0, renderMs: 0, overlaySame: 0, overlayDiffer: 0, overlayNone: 0 };
   window.nsteerStats = stats;
   const stateTimes = [];
   const frameTimes = [];
@@ -25,6 +25,9 @@
   let state = null;
   let bitmap = null;
   let shownImageSeq = -1;
+  // The target each frame is shown with, from the state that announced the frame (the console
+  // pairs them by stamp): the frame on the canvas may be older than the latest state.
+  const overlays = new Map();
   let drawnKey = '';
   let lastEventId = 0;
   let eventsInFlight = false;
@@ -90,7 +93,7 @@
     imagesInFlight++;
     requestedImageSeq = seq;
     try {
-      const r = await fetch('/api/image?seq=' + seq, { cache: 'no-store' });
+      const r = await fetch('/api/image?seq=' + seq, { cache: 'no-store' });  // that frame while the console keeps it
       if (r.ok) {
         const got = Number(r.headers.get('X-Image-Seq'));
         const b = await createImageBitmap(await r.blob());
@@ -112,10 +115,11 @@
   function drawImage() {
     const canvas = $('image');
     const ctx = canvas.getContext('2d');
-    const t = state && state.target;
-    const key = shownImageSeq + '/' + (t ? t.seq + ':' + t.valid : '-');
+    const t = overlays.get(shownImageSeq) || null;
+    const key = shownImageSeq + '/' + (t ? t.seq + ':' + t.valid + ':' + t.same_frame : '-');
     if (key === drawnKey) return;
     drawnKey = key;
+    showOverlayInfo(t);
     if (bitmap) {
       if (canvas.width !== bitmap.width || canvas.height !== bitmap.height) {
         canvas.width = bitmap.width;
@@ -127,6 +131,9 @@
       ctx.fillRect(0, 0, canvas.width, canvas.height);
     }
     if (!t) return;
+    // An overlay found in another frame is drawn faint: it is not where the target is in this one.
+    ctx.save();
+    ctx.globalAlpha = t.same_frame ? 1.0 : 0.4;
     const lw = Math.max(1, canvas.width / 320);
     const [cu, cv] = t.center_px;
     ctx.lineWidth = lw;
@@ -151,6 +158,27 @@
     ctx.moveTo(cu - 4 * lw, cv); ctx.lineTo(cu + 4 * lw, cv);
     ctx.moveTo(cu, cv - 4 * lw); ctx.lineTo(cu, cv + 4 * lw);
     ctx.stroke();
+    ctx.restore();
+  }
+
+  function showOverlayInfo(t) {
+    const e = $('overlay-info');
+    if (!bitmap) { e.className = 'overlay-info'; e.textContent = ''; return; }
+    if (!t) {
+      e.className = 'overlay-info';
+      e.textContent = 'no imaging/target for this frame';
+      stats.overlayNone++;
+    } else if (t.same_frame) {
+      e.className = 'overlay-info same';
+      e.textContent = 'overlay of this frame (stamps match)';
+      stats.overlaySame++;
+    } else {
+      const dt = t.frame_offset_s;
+      e.className = 'overlay-info differ';
+      e.textContent = 'overlay NOT of this frame: found in a frame ' +
+        (dt === null ? '?' : Math.abs(dt * 1000).toFixed(0) + ' ms ' + (dt < 0 ? 'older' : 'newer'));
+      stats.overlayDiffer++;
+    }
   }
 
   // ---- plots --------------------------------------------------------------------------------
@@ -332,6 +360,10 @@
         if (s.now > shownNow) {
           shownNow = s.now;
           state = s;
+          if (s.image) {
+            overlays.set(s.image.seq, s.target);
+            for (const k of overlays.keys()) { if (overlays.size <= 32) break; overlays.delete(k); }
+          }
           stats.states++;
           stateTimes.push(now);
           stats.stateHz = rate(stateTimes, now);

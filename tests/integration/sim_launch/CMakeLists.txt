@@ -4,7 +4,7 @@ nsteer_add_test(sim_launch_test SOURCES sim_launch_test.cpp DEPS nsteer::test_su
   LABELS integration TIMEOUT 240 RUN_SERIAL)
 add_dependencies(sim_launch_test nsteer)
 foreach(c sim_world phantom_motion robot_driver nid_driver em_tracker ft_sensor us_imager target_tracker
-          needle_estimator steering_controller health_monitor recorder insertion_runner)
+          needle_estimator steering_controller health_monitor recorder insertion_runner console)
   add_dependencies(sim_launch_test nsteer_${c})
 endforeach()
 # The same deployment with the steering_controller in a process of the test's own, SIGKILLed

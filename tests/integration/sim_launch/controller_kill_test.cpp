@@ -64,15 +64,17 @@ TEST(ControllerKill, DriversStopByThemselvesWhenTheControllerIsKilled) {
   set("insertion_runner", "start_after_s", YAML::Load("1.0"));
   set("insertion_runner", "run_dir", YAML::Node((dir / "run").string()));
   set("insertion_runner", "timeout_s", YAML::Load("60"));
-  // The full file for the controller's own process; the launch without it, the recorder and
-  // the health monitor (not needed here: less load on a shared machine).
+  // The full file for the controller's own process; the launch without it, the recorder, the
+  // health monitor and the console (not needed here: less load on a shared machine).
   const fs::path full = dir / "full.yaml";
   std::ofstream(full) << YAML::Dump(root) << "\n";
   YAML::Node launched = YAML::Clone(root);
   YAML::Node kept(YAML::NodeType::Sequence);
   for (const auto& p : root["processes"]) {
     const std::string name = p["name"].as<std::string>();
-    if (name != "controller" && name != "recorder" && name != "monitor") kept.push_back(YAML::Clone(p));
+    if (name != "controller" && name != "recorder" && name != "monitor" && name != "console") {
+      kept.push_back(YAML::Clone(p));
+    }
   }
   launched["processes"] = kept;
   const fs::path launch_file = dir / "launch.yaml";

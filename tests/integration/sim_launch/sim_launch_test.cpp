@@ -49,6 +49,7 @@ TEST(SimLaunch, OneShortInsertionOverDdsEndsTheLaunchWithTheTargetingError) {
   set("insertion_runner", "timeout_s", YAML::Load("60"));
   set("insertion_runner", "start_after_s", YAML::Load("3"));  // no wait for the motion model: a short test
   set("recorder", "output", YAML::Node((dir / "run" / "recording.mcap").string()));
+  set("console", "port", YAML::Load("0"));  // any free port: never the demo's 8080
   const fs::path file = dir / "sim_gelatin_short.yaml";
   {
     std::ofstream out(file);

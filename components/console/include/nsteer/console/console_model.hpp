@@ -27,6 +27,8 @@ struct ModelOptions {
   double plot_window = 30.0;   // s of plot history
   double plot_period = 0.1;    // s between plot points
   std::size_t event_log_size = 200;
+  std::size_t frame_history = 8;  // frames kept to pair with their imaging/target (~0.9 s at 9 Hz)
+  double max_overlay_lag = 0.5;   // s: a paired frame older than the newest by more is not shown
 };
 
 // One row of the health table.
@@ -57,7 +59,8 @@ struct LoggedEvent {
 // The pixels of the latest frame, shared with the HTTP side (immutable once made).
 struct Frame {
   std::uint32_t seq = 0;
-  runtime::Nanos stamp = 0;
+  runtime::Nanos stamp = 0;     // acquisition time (imaging/us_image stamp)
+  runtime::Nanos received = 0;  // console clock
   std::uint32_t width = 0;
   std::uint32_t height = 0;
   std::vector<std::uint8_t> mono8;  // width*height, row-major (MONO16 reduced to its high byte)
@@ -84,7 +87,20 @@ class ConsoleModel {
                          std::uint64_t commands_refused) const;
   const std::deque<LoggedEvent>& events() const { return events_; }
 
-  std::shared_ptr<const Frame> frame() const { return frame_; }
+  // The frame to show and the target to draw over it. The overlay is paired by stamp (a Target's
+  // stamp is the acquisition time of the image it was found in): the newest kept frame for which
+  // a kept target has the same stamp, unless the newest frame is more than max_overlay_lag
+  // newer (tracker slow or gone); otherwise the newest frame and the latest target, whose stamp
+  // then differs (the page says so).
+  struct Shown {
+    std::shared_ptr<const Frame> frame;             // null before the first image
+    const nsteer::imaging::Target* target = nullptr;  // null before the first target
+    bool same_frame = false;                       // target->stamp() == frame->stamp
+  };
+  Shown shown() const;
+  std::shared_ptr<const Frame> frame() const { return shown().frame; }
+  // The kept frames, oldest first (served by seq to the page).
+  const std::deque<std::shared_ptr<const Frame>>& frames() const { return frames_; }
   const std::map<std::string, NodeHealth>& health() const { return health_; }
   bool stale(const NodeHealth& h, runtime::Nanos now) const;
   std::uint64_t last_event_id() const { return next_event_id_ - 1; }
@@ -97,11 +113,12 @@ class ConsoleModel {
   void push(std::deque<PlotPoint>& series, runtime::Nanos t, double value);
 
   ModelOptions options_;
-  std::shared_ptr<const Frame> frame_;
+  std::deque<std::shared_ptr<const Frame>> frames_;  // newest last, at most frame_history
   double image_rate_hz_ = 0.0;
   runtime::Nanos image_received_ = 0;
-  std::optional<nsteer::imaging::Target> target_;
+  std::optional<nsteer::imaging::Target> target_;  // the latest
   runtime::Nanos target_received_ = 0;
+  std::deque<nsteer::imaging::Target> targets_;     // newest last, at most frame_history (overlay only)
   std::optional<nsteer::control::ControllerStatus> status_;
   runtime::Nanos status_received_ = 0;
   std::optional<nsteer::estimation::NeedleEstimate> estimate_;

@@ -7,7 +7,9 @@
 //   GET  /, /console.js, /console.css   the page (embedded at build time, or from web_root)
 //   GET  /api/state?client=ID           state document; 503 past max_clients distinct viewers
 //   GET  /api/events?since=N            event log entries with id > N
-//   GET  /api/image                     latest frame as JPEG (header X-Image-Seq); 404 before the first
+//   GET  /api/image[?seq=N]             frame N if still kept, else the one shown (paired with its
+//                                       overlay), as JPEG (headers X-Image-Seq, X-Image-Stamp); 404
+//                                       before the first
 //   POST /api/command                   {"command":"STOP"}; 202 queued, 4xx/5xx refused
 #pragma once
 
@@ -19,6 +21,7 @@
 #include <mutex>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include <nsteer/console/command_gate.hpp>
 #include <nsteer/console/console_model.hpp>
@@ -34,7 +37,8 @@ struct Snapshot {
   std::shared_ptr<const std::string> state_json;
   std::shared_ptr<const std::deque<LoggedEvent>> events;
   std::uint64_t last_event_id = 0;
-  std::shared_ptr<const Frame> frame;
+  std::shared_ptr<const Frame> frame;                      // the one shown (paired with its overlay)
+  std::vector<std::shared_ptr<const Frame>> frames;        // every kept one, for GET /api/image?seq=N
 };
 
 class SharedSnapshot {
@@ -56,6 +60,7 @@ class SharedSnapshot {
 struct HttpOptions {
   std::string bind_address = "127.0.0.1";
   int port = 8080;  // 0: any free port
+  bool free_port_if_in_use = false;  // `port` taken: listen on any free port instead of failing
   std::size_t max_clients = 8;
   std::size_t max_body_bytes = 1024;
   int jpeg_quality = 80;
@@ -67,7 +72,9 @@ std::string events_to_json(const std::deque<LoggedEvent>& events, std::uint64_t 
 
 class HttpServer {
  public:
-  // Binds at once; throws std::runtime_error naming address and port when it cannot.
+  // Binds at once; throws std::runtime_error naming address and port when it cannot. Never
+  // shares a port: the socket has SO_REUSEADDR only (httplib's default adds SO_REUSEPORT, with
+  // which a second console on the same port would bind too and get half the connections).
   HttpServer(HttpOptions options, SharedSnapshot& snapshot, CommandGate& gate);
   ~HttpServer();
   HttpServer(const HttpServer&) = delete;
@@ -76,6 +83,7 @@ class HttpServer {
   void start();  // serves on a thread of its own
   void stop();   // idempotent; joins
   int port() const { return port_; }
+  bool fell_back() const { return fell_back_; }  // `port` was taken and another one was picked
   std::size_t clients() const;  // distinct viewers seen in the last few seconds
 
  private:
@@ -88,6 +96,7 @@ class HttpServer {
   std::unique_ptr<httplib::Server> server_;
   std::thread thread_;
   int port_ = 0;
+  bool fell_back_ = false;
 
   mutable std::mutex clients_mutex_;
   std::map<std::string, std::chrono::steady_clock::time_point> clients_;

@@ -1,0 +1,167 @@
+// Drives the console page of the simulated system (console_sim_test.cpp launched it over DDS) in
+// Debian's headless chromium (playwright-core, no browser download) and prints one line
+// "RESULT {json}" with what it saw and when (wall-clock ms, Date.now(), to compare with the
+// controller's control/status stamps); console_sim_test.cpp judges it.
+// Usage: node console_sim_check.cjs URL_FILE TOKEN ARTIFACT_DIR STALE_NODE MIN_STREAM_S
+// Chromium starts first (on a loaded machine that takes long); the console's URL is read from
+// URL_FILE once the test writes it.
+'use strict';
+
+const fs = require('fs');
+const os = require('os');
+const path = require('path');
+const { chromium } = require('playwright-core');
+
+const [urlFile, token, outDir, staleNode, minStreamS] = process.argv.slice(2);
+const result = { errors: [] };
+const done = (code) => {
+  console.log('RESULT ' + JSON.stringify(result));
+  process.exit(code);
+};
+const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+const started = Date.now();
+const step = (what) => console.error('STEP ' + ((Date.now() - started) / 1000).toFixed(1) + ' s: ' + what);
+
+(async () => {
+  const profile = fs.mkdtempSync(path.join(os.tmpdir(), 'nsteer-console-sim-chromium-'));
+  let context;
+  try {
+    context = await chromium.launchPersistentContext(profile, {
+      executablePath: '/usr/bin/chromium',
+      headless: true,
+      viewport: { width: 1440, height: 900 },
+      args: ['--no-sandbox', '--headless', '--disable-gpu', '--disable-background-networking', '--disable-component-update',
+        '--disable-sync', '--no-first-run'],
+    });
+  } catch (err) {
+    result.launch_error = String(err && err.message || err).split('\n')[0];
+    done(3);
+  }
+  step('chromium started');
+  const page = context.pages()[0] || await context.newPage();
+  page.on('pageerror', (err) => result.errors.push('pageerror: ' + err.message));
+  page.on('console', (msg) => {
+    // The refused command is part of the test; the browser logs its status as an error.
+    // A request that failed at the socket (the console's workers all busy on a loaded machine) is
+    // retried by the page: counted, not an error of the page.
+    if (msg.type() !== 'error' || /status of 401/.test(msg.text())) return;
+    if (/Failed to load resource: net::/.test(msg.text())) result.network_failures = (result.network_failures || 0) + 1;
+    else result.errors.push('console: ' + msg.text());
+  });
+  const stats = () => page.evaluate(() => Object.assign({}, window.nsteerStats));
+  const phase = () => page.textContent('#phase');
+  try {
+    // The imager publishes a few seconds after the launch: wait for its first frame at the
+    // console, then measure the page from navigation.
+    let url = '';
+    const ready = Date.now();
+    while (!url) {
+      try { url = fs.readFileSync(urlFile, 'utf8').trim(); } catch (e) { /* not yet */ }
+      if (Date.now() - ready > 60000) throw new Error('no console URL in ' + urlFile + ' within 60 s');
+      if (!url) await sleep(100);
+    }
+    step('console at ' + url);
+    for (;;) {
+      try {
+        const r = await fetch(url + 'api/image');
+        if (r.status === 200) break;
+      } catch (e) { /* console not listening yet */ }
+      if (Date.now() - ready > 60000) throw new Error('no frame at the console within 60 s');
+      await sleep(100);
+    }
+    step('a frame at the console');
+    const t0 = Date.now();
+    await page.goto(url, { waitUntil: 'domcontentloaded' });
+    await page.waitForFunction(() => window.nsteerStats && window.nsteerStats.frames >= 1, null, { timeout: 5000 });
+    result.live_frame_ms = Date.now() - t0;
+    step('live frame on the page');
+    const streamStart = Date.now();
+    const s0 = await stats();
+    result.stream_start_ms = streamStart;
+    result.image_mean = await page.evaluate(() => {
+      const c = document.getElementById('image');
+      const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+      let s = 0;
+      for (let i = 0; i < d.length; i += 4) s += d[i];
+      return s / (d.length / 4);
+    });
+    result.canvas_size = await page.evaluate(() => [document.getElementById('image').width, document.getElementById('image').height]);
+    // Every phase the page shows, in order, with the wall time it first showed it.
+    await page.evaluate(() => {
+      window.phasesSeen = [];
+      const note = () => {
+        const p = document.getElementById('phase').textContent;
+        const last = window.phasesSeen[window.phasesSeen.length - 1];
+        if (!last || last[0] !== p) window.phasesSeen.push([p, Date.now()]);
+      };
+      note();
+      setInterval(note, 10);
+    });
+
+    // Token on: a command without it is refused (401), and the page says so.
+    result.token_box_visible = await page.isVisible('#token');
+    await page.click('#btn-start');
+    await page.waitForFunction(() => /refused/.test(document.getElementById('cmd-status').textContent), null, { timeout: 3000 });
+    result.refused_text = await page.textContent('#cmd-status');
+    result.refused_status = Number((/refused \((\d+)\)/.exec(result.refused_text) || [])[1]);
+    result.refused_ms = Date.now();
+    step('refused without the token');
+
+    // With the token, START from the page: the page must show the insertion start (INSERT).
+    await page.fill('#token', token);
+    result.start_clicked_ms = Date.now();
+    await page.click('#btn-start');
+    await page.waitForFunction(() => document.getElementById('phase').textContent === 'INSERT', null, { timeout: 20000 });
+    result.insert_seen_ms = Date.now();
+    step('INSERT on the page');
+
+    // The node the test froze (SIGSTOP) is highlighted, the others are not.
+    await page.waitForSelector('#health tr.stale[data-node="' + staleNode + '"]', { timeout: 10000 });
+    result.stale_highlighted = true;
+    step('stale row');
+    result.stale_row = await page.textContent('#health tr.stale[data-node="' + staleNode + '"]');
+    result.stale_rows = await page.$$eval('#health tbody tr.stale', (rows) => rows.map((r) => r.dataset.node));
+    result.health_rows = await page.$$eval('#health tbody tr', (rows) => rows.length);
+
+    // Keep streaming (state at the page's rate, every frame) during the insertion for at least
+    // MIN_STREAM_S from the first frame and 2 s of INSERT, then STOP from the keyboard.
+    const until = Math.max(result.insert_seen_ms + 2000, streamStart + 1000 * Number(minStreamS));
+    while (Date.now() < until) await sleep(100);
+    const s1 = await stats();
+    result.stream_end_ms = Date.now();
+    const window_s = (result.stream_end_ms - streamStart) / 1000;
+    result.stream_s = window_s;
+    result.state_updates_per_s = (s1.states - s0.states) / window_s;
+    result.frames_per_s = (s1.frames - s0.frames) / window_s;
+    result.fetch_ms = s1.fetchMs;
+    result.render_ms = s1.renderMs;
+    result.overlay_same = s1.overlaySame;
+    result.overlay_differ = s1.overlayDiffer;
+    result.overlay_none = s1.overlayNone;
+    result.overlay_text = await page.textContent('#overlay-info');
+    result.tracking_text = await page.textContent('#tracking');
+    result.distance_text = await page.textContent('#v-distance');
+    result.depth_text = await page.textContent('#v-depth');
+    result.phase_before_stop = await phase();
+    await page.screenshot({ path: path.join(outDir, 'console-sim.png') });
+
+    await page.focus('#token');  // typing in a field: Escape still stops
+    result.stop_pressed_ms = Date.now();
+    await page.keyboard.press('Escape');
+    await page.waitForFunction(() => document.getElementById('phase').textContent === 'STOP', null, { timeout: 3000 });
+    result.page_stop_ms = Date.now() - result.stop_pressed_ms;
+    step('STOP on the page');
+    result.stop_status_text = await page.textContent('#cmd-status');
+    result.phases_seen = await page.evaluate(() => window.phasesSeen);
+    await page.waitForTimeout(500);
+    await page.screenshot({ path: path.join(outDir, 'console-sim-stopped.png') });
+    result.ok = true;
+  } catch (err) {
+    result.failure = String(err && err.message || err).split('\n')[0];
+    try { result.phases_seen = await page.evaluate(() => window.phasesSeen); } catch (e) { /* best effort */ }
+    try { await page.screenshot({ path: path.join(outDir, 'console-sim-failure.png') }); } catch (e) { /* best effort */ }
+  }
+  await context.close();
+  fs.rmSync(profile, { recursive: true, force: true });
+  done(result.ok ? 0 : 1);
+})();

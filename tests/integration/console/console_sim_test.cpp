@@ -1,0 +1,284 @@
+// The operator console against the simulated system over DDS (issue 11): sim_gelatin.yaml with
+// its console process, shortened as in sim_launch_test (own domain, target 25 mm deep, run
+// folder in /tmp), the console on a free port with a token, started by `nsteer launch`.
+// Debian's headless chromium (console_sim_check.cjs, playwright-core) opens the page; the test
+// freezes the health monitor's process (SIGSTOP) so that one node goes stale. The operator
+// starts the insertion from the page (insertion_runner's own START is pushed past the test: the
+// page must be up to see the start, and chromium's start-up time on a loaded machine is not
+// known). Checked: a live frame within 2 s of navigation; START without the token is refused
+// (401) and sends nothing; with it the page shows the phases up to INSERT; the frozen node is
+// highlighted; the overlays are drawn over their own frames; >= 10 state updates/s; STOP by
+// the Escape key puts the controller in STOP within 200 ms, measured from the first
+// control/status in STOP (its stamp: the controller's clock, this machine's wall clock).
+// Also measured (printed, not judged: a shared machine): the console process's CPU from
+// /proc/PID/stat while the page streams. Screenshots in <build>/test-artifacts/console/.
+// Skipped (exit 77) without chromium, node or playwright-core.
+#include <signal.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <optional>
+#include <regex>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+#include <yaml-cpp/yaml.h>
+
+#include <nsteer/msgs/types.hpp>
+#include <nsteer/testing/component.hpp>
+
+namespace nsteer::testing {
+namespace {
+
+using namespace std::chrono_literals;
+namespace fs = std::filesystem;
+using nlohmann::json;
+using nsteer::control::ControllerStatus;
+using nsteer::control::Phase;
+
+constexpr const char* kToken = "console-sim-test-token";
+constexpr const char* kFrozenProcess = "monitor";  // the health_monitor: nothing depends on it
+constexpr const char* kFrozenNode = "health";
+constexpr double kMinStreamS = 10.5;
+
+YAML::Node find_node(const YAML::Node& root, const std::string& name) {
+  for (const auto& p : root["processes"])
+    for (const auto& n : p["nodes"])
+      if (n["name"].as<std::string>() == name) return n;
+  return YAML::Node(YAML::NodeType::Undefined);
+}
+
+std::int64_t wall_ms() {
+  return std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+std::string find_node_js() {
+  for (const char* p : {"/usr/bin/node", "/usr/local/bin/node", "/usr/bin/nodejs"})
+    if (::access(p, X_OK) == 0) return p;
+  return {};
+}
+
+// utime + stime of a process, in clock ticks; nullopt when it is gone.
+std::optional<long long> cpu_ticks(pid_t pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
+  std::string text;
+  std::getline(in, text);  // one line
+  const auto close = text.rfind(')');
+  if (close == std::string::npos) return std::nullopt;
+  std::istringstream fields(text.substr(close + 2));  // field 3 (state) onwards
+  std::vector<std::string> f;
+  for (std::string x; fields >> x;) f.push_back(x);
+  if (f.size() < 13) return std::nullopt;
+  return std::stoll(f[11]) + std::stoll(f[12]);  // fields 14 and 15
+}
+
+std::optional<pid_t> started_pid(const std::string& out, const std::string& process) {
+  std::smatch m;
+  if (std::regex_search(out, m, std::regex("started '" + process + "' \\(pid (\\d+)\\)"))) return std::stoi(m[1]);
+  return std::nullopt;
+}
+
+TEST(ConsoleSim, PageOnTheSimulatedSystemOverDds) {
+  if (::access("/usr/bin/chromium", X_OK) != 0) GTEST_SKIP() << "no /usr/bin/chromium (deploy/install-deps.sh)";
+  const std::string node_js = find_node_js();
+  if (node_js.empty()) GTEST_SKIP() << "no node executable (deploy/install-deps.sh)";
+  if (!fs::exists(fs::path(NSTEER_CONSOLE_NODE_MODULES) / "playwright-core" / "package.json")) {
+    GTEST_SKIP() << "playwright-core not installed in " << NSTEER_CONSOLE_NODE_MODULES << " (deploy/install-deps.sh)";
+  }
+  const fs::path artifacts = NSTEER_CONSOLE_ARTIFACTS;
+  fs::create_directories(artifacts);
+  for (const char* f : {"console-sim.png", "console-sim-stopped.png", "console-sim-failure.png"}) fs::remove(artifacts / f);
+
+  const fs::path dir = fs::temp_directory_path() / ("nsteer_console_sim_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  YAML::Node root = YAML::LoadFile(source_path("launch_configs/sim_gelatin.yaml"));
+  const int domain = unique_domain();
+  root["domain"] = domain;
+  root["qos_file"] = source_path("deploy/qos/nsteer.xml");
+  auto set = [&](const std::string& node, const std::string& key, const YAML::Node& value) {
+    YAML::Node n = find_node(root, node);
+    ASSERT_TRUE(n.IsMap()) << "sim_gelatin.yaml has no node " << node;
+    n["params"][key] = value;
+  };
+  set("sim_world", "target_mm", YAML::Load("[1.5, -1.0, 25.0]"));
+  set("insertion_runner", "run_dir", YAML::Node((dir / "run").string()));
+  set("insertion_runner", "timeout_s", YAML::Load("60"));
+  set("insertion_runner", "start_after_s", YAML::Load("600"));  // START comes from the page
+  set("insertion_runner", "stop_when_done", YAML::Load("false"));
+  set("insertion_runner", "plots", YAML::Load("false"));
+  set("recorder", "output", YAML::Node((dir / "run" / "recording.mcap").string()));
+  set("console", "port", YAML::Load("0"));  // a free one, read from its event
+  set("console", "token", YAML::Node(std::string(kToken)));
+  const fs::path file = dir / "sim_gelatin_console.yaml";
+  std::ofstream(file) << YAML::Dump(root) << "\n";
+
+  // Chromium first: its start-up overlaps the system's. It waits for the console's URL in url_file.
+  const fs::path url_file = dir / "url";
+  ChildProcess browser(node_js,
+                       {NSTEER_CONSOLE_SIM_SCRIPT, url_file.string(), kToken, artifacts.string(), kFrozenNode,
+                        std::to_string(kMinStreamS)},
+                       ProcessOptions{{std::string("NODE_PATH=") + NSTEER_CONSOLE_NODE_MODULES,
+                                       "PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1"},
+                                      {},
+                                      true});
+
+  Probe probe(domain);
+  probe.listen<ControllerStatus>("control/status", runtime::Qos::state);
+  probe.listen<nsteer::system::Command>("system/command", runtime::Qos::command);
+
+  // Fast DDS 2.9 here now and then segfaults a process at start-up (controller_kill_test): the
+  // launch then stops at once. Such a start is retried (at most 3 starts).
+  std::unique_ptr<ChildProcess> launcher;
+  std::string url;
+  for (int attempt = 1; attempt <= 3 && url.empty(); ++attempt) {
+    launcher = std::make_unique<ChildProcess>(bin_path("nsteer"),
+                                              std::vector<std::string>{"launch", file.string(), "--grace", "3"});
+    if (launcher->wait_for_output("console on http://", 20s)) {
+      std::smatch m;
+      const std::string all = launcher->out() + launcher->err();
+      if (std::regex_search(all, m, std::regex(R"(console on (http://127\.0\.0\.1:\d+/))"))) url = m[1];
+    }
+    std::this_thread::sleep_for(500ms);
+    if (url.empty() || !launcher->running()) {
+      std::printf("start %d failed (%s)\n", attempt, launcher->running() ? "no console URL" : "the launch stopped");
+      url.clear();
+      launcher->terminate(3s);
+    }
+  }
+  ASSERT_FALSE(url.empty()) << "the console never listened\n" << launcher->out() << launcher->err();
+  const auto console_pid = started_pid(launcher->out(), "console");
+  const auto frozen_pid = started_pid(launcher->out(), kFrozenProcess);
+  ASSERT_TRUE(console_pid && frozen_pid) << launcher->out();
+  // Frozen once it has been seen alive (so the page has its row), then its heartbeats stop.
+  ASSERT_TRUE(probe.wait_for<nsteer::system::Heartbeat>(
+      "system/heartbeat", runtime::Qos::heartbeat,
+      [](const nsteer::system::Heartbeat& h) { return h.node() == kFrozenNode; }, 15s))
+      << "no heartbeat from " << kFrozenNode;
+  std::this_thread::sleep_for(600ms);  // the console's copy too
+  ::kill(*frozen_pid, SIGSTOP);
+  {
+    std::ofstream(dir / "url.tmp") << url << "\n";
+    fs::rename(dir / "url.tmp", url_file);
+  }
+  // The console's CPU, sampled every 100 ms while the page runs.
+  std::vector<std::pair<std::int64_t, long long>> cpu;
+  const auto t0 = std::chrono::steady_clock::now();
+  while (browser.running() && std::chrono::steady_clock::now() - t0 < 100s) {
+    if (const auto t = cpu_ticks(*console_pid)) cpu.emplace_back(wall_ms(), *t);
+    std::this_thread::sleep_for(100ms);
+  }
+  const auto browser_code = browser.wait_for_exit(1s);
+  if (!browser_code) browser.terminate(1s);
+  ::kill(*frozen_pid, SIGCONT);
+  const bool launch_alive = launcher->running();
+  launcher->terminate(5s);
+
+  std::string result_line;
+  {
+    std::istringstream out(browser.out());
+    for (std::string line; std::getline(out, line);)
+      if (line.rfind("RESULT ", 0) == 0) result_line = line.substr(7);
+  }
+  ASSERT_FALSE(result_line.empty()) << "no RESULT line from console_sim_check.cjs\n" << browser.out() << browser.err();
+  const json r = json::parse(result_line);
+  if (r.contains("launch_error")) GTEST_SKIP() << "chromium did not start here: " << r["launch_error"].get<std::string>();
+  std::printf("browser check: %s\n", r.dump(1).c_str());
+  ASSERT_TRUE(r.value("ok", false)) << r.value("failure", std::string("?")) << "\n" << launcher->out();
+  EXPECT_TRUE(launch_alive) << "a process of the launch ended during the check\n" << launcher->out();
+  EXPECT_TRUE(r["errors"].empty()) << r["errors"].dump();
+
+  // A live frame within 2 s; the image really is on the canvas.
+  EXPECT_LT(r["live_frame_ms"].get<double>(), 2000.0);
+  EXPECT_GT(r["image_mean"].get<double>(), 5.0) << "the canvas shows the frame, not black";
+
+  // The insertion start: INSERT after an earlier phase, in the order the page showed them.
+  std::vector<std::string> phases;
+  for (const auto& p : r["phases_seen"]) phases.push_back(p[0].get<std::string>());
+  const auto insert = std::find(phases.begin(), phases.end(), "INSERT");
+  ASSERT_NE(insert, phases.end());
+  EXPECT_NE(insert, phases.begin()) << "the page showed the phase before the insertion too";
+  EXPECT_EQ(r["phase_before_stop"], "INSERT");
+
+  // Without the token: 401 and nothing sent; exactly the START with it and the keyboard STOP
+  // reached system/command from the console.
+  EXPECT_TRUE(r["token_box_visible"].get<bool>());
+  EXPECT_EQ(r["refused_status"], 401) << r["refused_text"];
+  const auto commands = probe.received<nsteer::system::Command>("system/command");
+  std::vector<nsteer::system::Command> from_console;
+  for (const auto& c : commands)
+    if (c.origin().rfind("console ", 0) == 0) from_console.push_back(c);
+  ASSERT_EQ(from_console.size(), 2u) << "the START with the token and the STOP, nothing else";
+  EXPECT_EQ(from_console[0].kind(), nsteer::system::CommandKind::COMMAND_START);
+  EXPECT_GE(from_console[0].stamp(), r["start_clicked_ms"].get<std::int64_t>() * 1'000'000 - 50'000'000)
+      << "the refused START sent nothing";
+  const auto& stop_command = from_console[1];
+  EXPECT_EQ(stop_command.kind(), nsteer::system::CommandKind::COMMAND_STOP);
+
+  // STOP: key press (browser wall clock) → first control/status in STOP (controller's stamp).
+  const std::int64_t pressed_ns = r["stop_pressed_ms"].get<std::int64_t>() * 1'000'000;
+  const auto statuses = probe.received<ControllerStatus>("control/status");
+  std::optional<ControllerStatus> stopped;
+  for (const auto& s : statuses) {
+    if (s.phase() == Phase::PHASE_STOP && s.stamp() >= pressed_ns - 50'000'000) {
+      stopped = s;
+      break;
+    }
+  }
+  ASSERT_TRUE(stopped.has_value()) << "the controller never reported STOP after the key press";
+  const double command_ms = static_cast<double>(stop_command.stamp() - pressed_ns) / 1e6;
+  const double stop_ms = static_cast<double>(stopped->stamp() - pressed_ns) / 1e6;
+  std::printf("Escape → system/command %.0f ms → controller STOP (control/status stamp) %.0f ms; page shows STOP %.0f ms\n",
+              command_ms, stop_ms, r["page_stop_ms"].get<double>());
+  EXPECT_GE(stop_ms, 0.0) << "STOP before the key press: not ours";
+  EXPECT_LE(stop_ms, 200.0);
+
+  // The frozen node is highlighted.
+  EXPECT_TRUE(r["stale_highlighted"].get<bool>());
+  EXPECT_NE(r["stale_row"].get<std::string>().find("STALE"), std::string::npos);
+  EXPECT_GE(r["health_rows"].get<int>(), 12) << "every node of the launch has a row";
+
+  // The overlay is drawn over the frame it was found in.
+  EXPECT_GT(r["overlay_same"].get<int>(), 10);
+  EXPECT_LE(r["overlay_differ"].get<int>() * 10, r["overlay_same"].get<int>());
+  EXPECT_NE(r["tracking_text"].get<std::string>().find("TRACKING"), std::string::npos) << r["tracking_text"];
+
+  // The streaming rate on the page (issue: >= 10 Hz) and the imaging rate (9 Hz nominal).
+  EXPECT_GE(r["state_updates_per_s"].get<double>(), 10.0);
+  EXPECT_GE(r["frames_per_s"].get<double>(), 5.0);
+
+  // Console CPU over the streaming window: from the samples nearest its ends.
+  const std::int64_t a = r["stream_start_ms"].get<std::int64_t>(), b = r["stream_end_ms"].get<std::int64_t>();
+  auto at = [&](std::int64_t t) {
+    return *std::min_element(cpu.begin(), cpu.end(), [&](const auto& x, const auto& y) {
+      return std::llabs(x.first - t) < std::llabs(y.first - t);
+    });
+  };
+  ASSERT_GE(cpu.size(), 10u);
+  const auto ca = at(a), cb = at(b);
+  const double seconds = static_cast<double>(cb.first - ca.first) / 1e3;
+  const double cpu_pct = 100.0 * static_cast<double>(cb.second - ca.second) / static_cast<double>(::sysconf(_SC_CLK_TCK)) /
+                         seconds;
+  std::printf("console process (pid %d) over %.1f s of streaming: %.2f %% of one core; page: %.1f states/s, %.1f frames/s, "
+              "fetch %.0f ms, render %.1f ms; overlay same frame %d, other frame %d, none %d\n",
+              *console_pid, seconds, cpu_pct, r["state_updates_per_s"].get<double>(), r["frames_per_s"].get<double>(),
+              r["fetch_ms"].get<double>(), r["render_ms"].get<double>(), r["overlay_same"].get<int>(),
+              r["overlay_differ"].get<int>(), r["overlay_none"].get<int>());
+  EXPECT_GE(seconds, 10.0) << "measured over at least 10 s";
+
+  EXPECT_GT(fs::file_size(artifacts / "console-sim.png"), 20'000u);
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace nsteer::testing
