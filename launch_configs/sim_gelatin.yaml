@@ -132,9 +132,11 @@ processes:
   # Watch-and-stop only (this machine): it is not required by any node, and port 8080 taken (a
   # second demo, another program) is no failure: it then listens on a free port and says which
   # ("[console] [console] warn: console on http://127.0.0.1:NNNNN/: port 8080 is in use ...").
+  # Its force plot from control/status (125 Hz) instead of every 1 kHz sensing/wrench sample:
+  # a third less CPU (components/console/README.md).
   - name: console
     host: laptop
     nodes:
       - name: console
         component: console
-        params: {bind_address: 127.0.0.1, port: 8080, port_in_use: free_port}
+        params: {bind_address: 127.0.0.1, port: 8080, port_in_use: free_port, lateral_force_source: status}

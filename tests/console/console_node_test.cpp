@@ -209,6 +209,39 @@ TEST(ConsoleNode, LateralForcePlotIsTheMeanMagnitudePerBin) {
   EXPECT_NEAR(series.front().value, 0.0075, 1e-12);  // mean of 5 mN and 10 mN
 }
 
+// lateral_force_source: status — the plot from control/status.f_lat, and no sensing/wrench
+// subscription at all (1 kHz over DDS is most of the console's cost).
+TEST(ConsoleNode, LateralForcePlotFromControllerStatusWithoutWrench) {
+  ConsoleNode::Params p = load("{lateral_force_source: status}");
+  EXPECT_TRUE(p.force_from_status);
+  p.port = 0;
+  {
+    runtime::SimExecutor sim;
+    runtime::Context& ctx = sim.make_context({"console", "console", "", "test"});
+    ConsoleNode node(ctx, p);
+    for (const auto& d : ctx.declared()) EXPECT_NE(d.topic, "sensing/wrench");
+    EXPECT_EQ(ctx.declared().size(), 7u);
+  }
+  Rig rig(p);
+  for (int i = 0; i < 12; ++i) {  // 125 Hz for 96 ms: 5 mN and 10 mN alternating
+    nsteer::control::ControllerStatus s;
+    s.f_lat(i % 2 ? 0.005 : 0.010);
+    rig.status.write(s);
+    nsteer::sensing::Wrench w;  // not read
+    w.valid(true);
+    w.force().x(1.0);
+    rig.wrench.write(w);
+    rig.sim.run_for(8 * kMs);
+  }
+  rig.sim.run_for(10 * kMs);
+  const auto series = rig.console->model().f_lat_series();
+  ASSERT_FALSE(series.empty());
+  EXPECT_NEAR(series.front().value, 0.0075, 1e-12);
+  EXPECT_EQ(rig.state()["series"]["f_lat_source"], "control/status");
+  EXPECT_TRUE(rig.state()["wrench"].is_null());
+  EXPECT_THROW(load("{lateral_force_source: both}"), runtime::ConfigError);
+}
+
 nsteer::imaging::UsImage image_at(std::uint32_t seq, Nanos stamp) {
   nsteer::imaging::UsImage m;
   m.seq(seq);

@@ -136,6 +136,10 @@ ConsoleModel::Shown ConsoleModel::shown() const {
 }
 
 void ConsoleModel::on_status(const nsteer::control::ControllerStatus& m, Nanos now) {
+  if (options_.force_from_status && std::isfinite(m.f_lat())) {
+    f_lat_sum_ += std::abs(m.f_lat());
+    ++f_lat_count_;
+  }
   status_ = m;
   status_received_ = now;
 }
@@ -149,7 +153,7 @@ void ConsoleModel::on_estimate(const nsteer::estimation::NeedleEstimate& m, Nano
 void ConsoleModel::on_wrench(const nsteer::sensing::Wrench& m, Nanos now) {
   wrench_ = m;
   wrench_received_ = now;
-  if (m.valid() && std::isfinite(m.force().x()) && std::isfinite(m.force().y())) {
+  if (!options_.force_from_status && m.valid() && std::isfinite(m.force().x()) && std::isfinite(m.force().y())) {
     f_lat_sum_ += std::hypot(m.force().x(), m.force().y());
     ++f_lat_count_;
   }
@@ -304,6 +308,7 @@ std::string ConsoleModel::state_json(Nanos now, bool token_required, std::uint64
   }
 
   s["series"] = {{"window_s", options_.plot_window},
+                 {"f_lat_source", options_.force_from_status ? "control/status" : "sensing/wrench"},
                  {"f_lat", series_json(f_lat_series_, now)},
                  {"lateral_distance", series_json(distance_series_, now)}};
 

@@ -55,6 +55,10 @@ ConsoleNode::Params ConsoleNode::Params::load(runtime::ParamReader& r, std::stri
                               "allow listening on a non-loopback address (lab network); needs a token");
   const std::string token = r.optional<std::string>("token", "", "", "secret every command must carry; prefer token_file");
   const std::string token_file = r.optional<std::string>("token_file", "", "", "file holding the token (first line)");
+  p.force_from_status = r.choice("lateral_force_source", "wrench", {"wrench", "status"},
+                                 "lateral-force plot from sensing/wrench (every sample, ~1 kHz) or from "
+                                 "control/status.f_lat (125 Hz, the controller's |f_lat|; no wrench subscription)") ==
+                        "status";
   p.stale_after = r.optional("stale_after_s", p.stale_after, "s", "a node without a heartbeat for this long is stale",
                              Range{0.1, 60.0});
   p.state_rate = r.optional("state_rate_hz", p.state_rate, "Hz", "state snapshot rate for the page", Range{1.0, 100.0});
@@ -100,7 +104,8 @@ ConsoleNode::Params ConsoleNode::Params::load(runtime::ParamReader& r, std::stri
 ConsoleNode::ConsoleNode(runtime::Context& ctx, const Params& params)
     : ctx_(ctx),
       params_(params),
-      model_(ModelOptions{params.stale_after, params.plot_window, 1.0 / params.plot_rate, 200}),
+      model_(ModelOptions{params.stale_after, params.plot_window, 1.0 / params.plot_rate, 200, 8, 0.5,
+                          params.force_from_status}),
       gate_(GateOptions{params.token, 16, params.command_rate}) {
   using namespace nsteer;
   ctx.subscribe<imaging::UsImage>("imaging/us_image", Qos::image, [this](const imaging::UsImage& m) {
@@ -120,8 +125,10 @@ ConsoleNode::ConsoleNode(runtime::Context& ctx, const Params& params)
   ctx.subscribe<estimation::NeedleEstimate>("estimation/needle", Qos::state, [this](const estimation::NeedleEstimate& m) {
     model_.on_estimate(m, ctx_.now());
   });
-  ctx.subscribe<sensing::Wrench>("sensing/wrench", Qos::sensor,
-                                 [this](const sensing::Wrench& m) { model_.on_wrench(m, ctx_.now()); });
+  if (!params_.force_from_status) {
+    ctx.subscribe<sensing::Wrench>("sensing/wrench", Qos::sensor,
+                                   [this](const sensing::Wrench& m) { model_.on_wrench(m, ctx_.now()); });
+  }
   ctx.subscribe<system::Heartbeat>("system/heartbeat", Qos::heartbeat,
                                    [this](const system::Heartbeat& m) { model_.on_heartbeat(m, ctx_.now()); });
   ctx.subscribe<system::Event>("system/event", Qos::event, [this](const system::Event& m) { model_.on_event(m); });

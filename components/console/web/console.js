@@ -326,6 +326,7 @@
       slowRenderAt = now;
       const w = s.series.window_s;
       drawPlot($('plot-force'), s.series.f_lat, w, 1000, 'mN', '#ff9f40');
+      setText('force-source', s.series.f_lat_source);
       drawPlot($('plot-distance'), s.series.lateral_distance, w, 1000, 'mm', '#4fc3f7');
       renderHealth(s.health);
     }

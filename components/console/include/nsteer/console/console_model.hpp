@@ -29,6 +29,7 @@ struct ModelOptions {
   std::size_t event_log_size = 200;
   std::size_t frame_history = 8;  // frames kept to pair with their imaging/target (~0.9 s at 9 Hz)
   double max_overlay_lag = 0.5;   // s: a paired frame older than the newest by more is not shown
+  bool force_from_status = false;  // lateral-force plot from control/status.f_lat, not sensing/wrench
 };
 
 // One row of the health table.

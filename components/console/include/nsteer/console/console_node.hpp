@@ -41,6 +41,7 @@ class ConsoleNode : public runtime::Node {
     std::string bind_address = "127.0.0.1";
     int port = 8080;             // 0: any free port (reported by port() and in an event)
     bool free_port_if_in_use = false;  // port_in_use: free_port — `port` taken: any free port, not an error
+    bool force_from_status = false;    // lateral_force_source: status — no sensing/wrench subscription
     bool allow_remote = false;   // required to bind anything but loopback
     std::string token;           // from `token` or `token_file`; empty: commands need none
     double stale_after = 1.5;    // s
