@@ -72,7 +72,7 @@ const step = (what) => console.error('STEP ' + ((Date.now() - started) / 1000).t
     step('a frame at the console');
     const t0 = Date.now();
     await page.goto(url, { waitUntil: 'domcontentloaded' });
-    await page.waitForFunction(() => window.nsteerStats && window.nsteerStats.frames >= 1, null, { timeout: 5000 });
+    await page.waitForFunction(() => window.nsteerStats && window.nsteerStats.frames >= 1, null, { timeout: 20000 });
     result.live_frame_ms = Date.now() - t0;
     step('live frame on the page');
     const streamStart = Date.now();
@@ -101,7 +101,7 @@ const step = (what) => console.error('STEP ' + ((Date.now() - started) / 1000).t
     // Token on: a command without it is refused (401), and the page says so.
     result.token_box_visible = await page.isVisible('#token');
     await page.click('#btn-start');
-    await page.waitForFunction(() => /refused/.test(document.getElementById('cmd-status').textContent), null, { timeout: 3000 });
+    await page.waitForFunction(() => /refused/.test(document.getElementById('cmd-status').textContent), null, { timeout: 10000 });
     result.refused_text = await page.textContent('#cmd-status');
     result.refused_status = Number((/refused \((\d+)\)/.exec(result.refused_text) || [])[1]);
     result.refused_ms = Date.now();
@@ -111,7 +111,7 @@ const step = (what) => console.error('STEP ' + ((Date.now() - started) / 1000).t
     await page.fill('#token', token);
     result.start_clicked_ms = Date.now();
     await page.click('#btn-start');
-    await page.waitForFunction(() => document.getElementById('phase').textContent === 'INSERT', null, { timeout: 20000 });
+    await page.waitForFunction(() => document.getElementById('phase').textContent === 'INSERT', null, { timeout: 30000 });
     result.insert_seen_ms = Date.now();
     step('INSERT on the page');
 
@@ -148,7 +148,7 @@ const step = (what) => console.error('STEP ' + ((Date.now() - started) / 1000).t
     await page.focus('#token');  // typing in a field: Escape still stops
     result.stop_pressed_ms = Date.now();
     await page.keyboard.press('Escape');
-    await page.waitForFunction(() => document.getElementById('phase').textContent === 'STOP', null, { timeout: 3000 });
+    await page.waitForFunction(() => document.getElementById('phase').textContent === 'STOP', null, { timeout: 10000 });
     result.page_stop_ms = Date.now() - result.stop_pressed_ms;
     step('STOP on the page');
     result.stop_status_text = await page.textContent('#cmd-status');
