@@ -166,6 +166,11 @@ TEST(ConsoleSim, PageOnTheSimulatedSystemOverDds) {
       [](const nsteer::system::Heartbeat& h) { return h.node() == kFrozenNode; }, 15s))
       << "no heartbeat from " << kFrozenNode;
   std::this_thread::sleep_for(600ms);  // the console's copy too
+  // Never left stopped, whatever ends the test: a stopped process would not see its SIGTERM.
+  struct Thaw {
+    pid_t pid;
+    ~Thaw() { ::kill(pid, SIGCONT); }
+  } thaw{*frozen_pid};
   ::kill(*frozen_pid, SIGSTOP);
   {
     std::ofstream(dir / "url.tmp") << url << "\n";
