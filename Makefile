@@ -18,7 +18,7 @@ configure: deps
 build: configure
 	@cmake --build $(BUILD_DIR) -j$(JOBS)
 
-# One full simulated insertion over DDS (13 processes); prints the phases and the targeting error.
+# One full simulated insertion over DDS (14 processes, the console on http://127.0.0.1:8080/); prints the phases and the targeting error.
 demo: build
 	./$(BUILD_DIR)/bin/nsteer launch launch_configs/sim_gelatin.yaml
 

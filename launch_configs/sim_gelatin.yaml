@@ -84,7 +84,7 @@ processes:
       - name: steering_controller
         component: steering_controller
         params:
-          # 13 processes share this machine's cores with whatever else runs: allow 150 ms of
+          # 14 processes share this machine's cores with whatever else runs: allow 150 ms of
           # scheduling delay on the 125 Hz / 1 kHz inputs before a staleness FAULT (default 50 ms,
           # for a dedicated cell PC).
           wrench_max_age_s: 0.15

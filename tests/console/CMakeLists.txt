@@ -9,7 +9,7 @@ nsteer_add_test(console_http_test SOURCES console_http_test.cpp DEPS nsteer::con
                 LABELS component TIMEOUT 60)
 
 nsteer_add_test(console_browser_test SOURCES console_browser_test.cpp
-                DEPS nsteer::console opencv_core opencv_imgproc LABELS console TIMEOUT 90 RUN_SERIAL)
+                DEPS nsteer::console nsteer::test_support opencv_core opencv_imgproc LABELS console TIMEOUT 90 RUN_SERIAL)
 set(console_artifacts ${CMAKE_BINARY_DIR}/test-artifacts/console)
 target_compile_definitions(console_browser_test PRIVATE
   NSTEER_CONSOLE_ARTIFACTS="${console_artifacts}"

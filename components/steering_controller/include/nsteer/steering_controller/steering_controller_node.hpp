@@ -70,7 +70,7 @@ class SteeringControllerNode : public runtime::Node {
     // EM tip correction: the model's tip is corrected across the tip axis by the low-passed
     // difference between the EM-measured tip (sensing/tip_pose) and the model's tip.
     bool tip_correction = true;
-    double tip_correction_time_constant = 1.0;  // s, first-order low-pass of the difference
+    double tip_correction_time_constant = 0.5;  // s, first-order low-pass of the difference
     double tip_correction_max = 5e-3;           // m, larger differences are rejected (event)
     // While the tip is out of the tissue and still, the model's tip is exact (a straight needle
     // on the measured NID pose): EM − model there is the EM registration residual, learnt as a
