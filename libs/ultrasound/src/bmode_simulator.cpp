@@ -129,16 +129,40 @@ BModeSimulator::BModeSimulator(SimulatorConfig config) : config_(std::move(confi
   config_.tissue.vessel_count = 0;
   fill_field(empty);
   config_.tissue = saved;
-  cv::GaussianBlur(field_, field_, cv::Size(0, 0), config_.psf_sigma_lateral / config_.geometry.spacing_u,
-                   config_.psf_sigma_axial / config_.geometry.spacing_v, cv::BORDER_REFLECT);
+  convolve_psf();
   double sum = 0.0;
-  for (int v = 0; v < field_.rows; ++v) {
-    const auto* row = field_.ptr<cv::Vec2f>(v);
-    for (int u = 0; u < field_.cols; ++u) sum += double(row[u][0]) * row[u][0] + double(row[u][1]) * row[u][1];
+  for (int v = 0; v < rf_.rows; ++v) {
+    const auto* row = rf_.ptr<cv::Vec2f>(v);
+    for (int u = 0; u < rf_.cols; ++u) sum += double(row[u][0]) * row[u][0] + double(row[u][1]) * row[u][1];
   }
-  const double mean_power = sum / static_cast<double>(field_.total());
+  const double mean_power = sum / static_cast<double>(rf_.total());
   background_rms_ = std::sqrt(mean_power);
   ref_power_ = mean_power / std::pow(10.0, config_.tissue.background_db / 10.0);
+}
+
+// Shifted sampled Gaussian for sepFilter2D (a correlation: dst(i) = Σ_m k[m] src(i + m − half)):
+// k[m] = g((half − m) − offset), normalised, so that dst(i) = Σ_j src(j) g(i − (j + offset)).
+static void shifted_gaussian(cv::Mat& kernel, double sigma, double offset) {
+  const int half = static_cast<int>(std::ceil(3.0 * sigma)) + 1;
+  kernel.create(2 * half + 1, 1, CV_32F);
+  double sum = 0.0;
+  for (int m = 0; m <= 2 * half; ++m) {
+    const double x = (half - m) - offset;
+    const double w = std::exp(-0.5 * x * x / (sigma * sigma));
+    kernel.at<float>(m) = static_cast<float>(w);
+    sum += w;
+  }
+  kernel *= 1.0 / sum;
+}
+
+// RF at the pixels = the field's samples (scatterers at the offset grid's nodes, fixed in the
+// tissue) convolved with the Gaussian PSF evaluated at the pixel centres: the sub-pixel offset is
+// in the kernels, so there is no interpolation.
+void BModeSimulator::convolve_psf() {
+  const ImageGeometry& g = config_.geometry;
+  shifted_gaussian(kernel_u_, config_.psf_sigma_lateral / g.spacing_u, offset_u_);
+  shifted_gaussian(kernel_v_, config_.psf_sigma_axial / g.spacing_v, offset_v_);
+  cv::sepFilter2D(field_, rf_, CV_32F, kernel_u_, kernel_v_, cv::Point(-1, -1), 0.0, cv::BORDER_REFLECT);
 }
 
 void BModeSimulator::place_vessels(const Eigen::Vector3d& p_tissue_target, double target_radius,
@@ -176,10 +200,20 @@ void BModeSimulator::fill_field(const Scene& scene) {
   const double h = t.scatterer_spacing;
   const Eigen::Matrix3d& R = scene.X_0_probe.linear();
   // Tissue frame = F0 translated by the phantom displacement.
-  const Eigen::Vector3d p_tissue_00 =
-      scene.X_0_probe * g.pixel_to_probe(Eigen::Vector2d::Zero()) - scene.p_0_phantom;
   const Eigen::Vector3d du = R * Eigen::Vector3d(0.0, g.spacing_u, 0.0);
   const Eigen::Vector3d dv = R * Eigen::Vector3d(0.0, 0.0, g.spacing_v);
+  // The field is sampled on a grid offset by (offset_u_, offset_v_) ∈ [0, 1) px so that its
+  // in-plane positions in the tissue frame are whole multiples of (du, dv): an in-plane tissue
+  // motion then moves the samples by whole pixels (the same scatterer values, exactly coherent)
+  // and convolve_psf() evaluates the PSF at the pixels, the sub-pixel rest. Sampling the 0.15 mm lattice
+  // directly at the moving pixel centres aliases it: a half-pixel motion decorrelated the
+  // speckle (NCC 0.4 between the frames at the true shift).
+  const Eigen::Vector3d p_tissue_true_00 =
+      scene.X_0_probe * g.pixel_to_probe(Eigen::Vector2d::Zero()) - scene.p_0_phantom;
+  const double a_u = p_tissue_true_00.dot(du) / du.squaredNorm(), a_v = p_tissue_true_00.dot(dv) / dv.squaredNorm();
+  offset_u_ = std::ceil(a_u) - a_u;
+  offset_v_ = std::ceil(a_v) - a_v;
+  const Eigen::Vector3d p_tissue_00 = p_tissue_true_00 + offset_u_ * du + offset_v_ * dv;
   const bool has_target = scene.target_radius > 0.0;
   const Eigen::Vector3d p_tissue_target = scene.p_0_target - scene.p_0_phantom;
   if (!vessels_placed_ && t.vessel_count > 0) {
@@ -247,7 +281,7 @@ void BModeSimulator::add_needle(const Scene& scene) {
       if (dx > reach) continue;
       const double out = std::max(0.0, dx - r_needle) / config_.elevation_sigma;
       const double weight = std::exp(-0.5 * out * out);
-      const Eigen::Vector2d uv = g.probe_to_pixel(p);
+      const Eigen::Vector2d uv = g.probe_to_pixel(p) - Eigen::Vector2d(offset_u_, offset_v_);  // on the field's grid
       double echo = amplitude * weight;
       for (int m = 0; m <= config_.reverberation_count; ++m) {
         deposit(uv.x(), uv.y() + m * tail_px, static_cast<float>(echo));
@@ -262,8 +296,7 @@ void BModeSimulator::render(const Scene& scene, std::mt19937_64& rng, cv::Mat& i
   const std::uint64_t noise_seed = rng() | 1ULL;
   fill_field(scene);
   add_needle(scene);
-  cv::GaussianBlur(field_, field_, cv::Size(0, 0), config_.psf_sigma_lateral / g.spacing_u,
-                   config_.psf_sigma_axial / g.spacing_v, cv::BORDER_REFLECT);
+  convolve_psf();
   image.create(g.height, g.width, CV_8UC1);
   const float noise_amp = static_cast<float>(config_.tissue.noise_level * background_rms_);
   const auto inv_ref = static_cast<float>(1.0 / ref_power_);
@@ -271,7 +304,7 @@ void BModeSimulator::render(const Scene& scene, std::mt19937_64& rng, cv::Mat& i
   const float scale = 255.0f / dr;
   constexpr float kTenOverLn10 = 4.3429448190325175f;  // 10 / ln(10)
   for (int v = 0; v < g.height; ++v) {
-    const auto* rf = field_.ptr<cv::Vec2f>(v);
+    const auto* rf = rf_.ptr<cv::Vec2f>(v);
     auto* out = image.ptr<std::uint8_t>(v);
     for (int u = 0; u < g.width; ++u) {
       float nr, ni;

@@ -1,6 +1,7 @@
 #include <nsteer/ultrasound/bmode_simulator.hpp>
 
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 #include <random>
 #include <stdexcept>
@@ -68,6 +69,33 @@ TEST(BModeSimulator, TissueMotionMovesTheSpeckleCoherently) {
   Scene s2 = s0;
   s2.p_0_phantom += Eigen::Vector3d(0.0, 0.0, 0.5e-3);
   EXPECT_GT(ncc(i0(roi), render(sim, s2, 7)(roi - cv::Point(0, 2))), 0.85);
+}
+
+// A sub-pixel motion must move the speckle too (what template matching between frames relies on).
+// Sampling the 0.15 mm scatterer lattice at the moving pixel centres aliased it: a half-pixel
+// motion gave NCC ≈ 0.4 (lateral and axial) at the true shift, now 0.99 / 0.85 (the axial
+// figure is lowered by the bilinear interpolation of this comparison itself: σ_axial = 0.8 px).
+TEST(BModeSimulator, SubPixelTissueMotionMovesTheSpeckleCoherently) {
+  Case1 c;
+  c.radius = 0.0;
+  auto cfg = config_for(c);
+  cfg.tissue.noise_level = 0.0;  // the speckle alone
+  BModeSimulator sim(cfg);
+  const Scene s0 = c.scene(0.0);
+  const cv::Mat i0 = render(sim, s0);
+  cv::Mat ref;
+  cv::getRectSubPix(i0, cv::Size(121, 121), cv::Point2f(128.0f, 128.0f), ref, CV_32F);
+  for (const double frac : {0.25, 0.5}) {
+    Scene lateral = s0, axial = s0;
+    lateral.p_0_phantom += Eigen::Vector3d(frac * cfg.geometry.spacing_u, 0.0, 0.0);  // F0 x = +u
+    axial.p_0_phantom += Eigen::Vector3d(0.0, 0.0, -frac * cfg.geometry.spacing_v);   // F0 −z = +v
+    cv::Mat moved_u, moved_v;
+    cv::getRectSubPix(render(sim, lateral), cv::Size(121, 121), cv::Point2f(128.0f + static_cast<float>(frac), 128.0f), moved_u, CV_32F);
+    cv::getRectSubPix(render(sim, axial), cv::Size(121, 121), cv::Point2f(128.0f, 128.0f + static_cast<float>(frac)), moved_v, CV_32F);
+    EXPECT_GT(ncc(ref, moved_u), 0.95) << frac << " px along u";
+    EXPECT_GT(ncc(ref, moved_v), 0.75) << frac << " px along v";
+    std::printf("%.2f px motion: NCC at the true shift %.3f (u), %.3f (v)\n", frac, ncc(ref, moved_u), ncc(ref, moved_v));
+  }
 }
 
 TEST(BModeSimulator, PsfIsWiderLaterallyThanAxially) {

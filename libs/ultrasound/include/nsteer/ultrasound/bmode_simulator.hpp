@@ -99,6 +99,7 @@ class BModeSimulator {
     double radius;
   };
   void fill_field(const Scene& scene);
+  void convolve_psf();
   void add_needle(const Scene& scene);
   void place_vessels(const Eigen::Vector3d& p_tissue_target, double target_radius, const Eigen::Vector3d& u_dir,
                      const Eigen::Vector3d& v_dir);
@@ -108,7 +109,10 @@ class BModeSimulator {
   double background_rms_ = 1.0;
   bool vessels_placed_ = false;
   std::vector<Vessel> vessels_;
-  cv::Mat field_;  // CV_32FC2, complex scatterer field, then RF after the PSF
+  cv::Mat field_;  // CV_32FC2, complex scatterer field on the offset grid (with the needle echo)
+  cv::Mat rf_;     // CV_32FC2, RF at the pixels
+  cv::Mat kernel_u_, kernel_v_;  // PSF kernels, shifted by the offsets
+  double offset_u_ = 0.0, offset_v_ = 0.0;  // px, the field grid's offset from the pixels (fill_field)
 };
 
 }  // namespace nsteer::ultrasound

@@ -10,9 +10,9 @@
 //      target: inside brighter), w = edge_window, that is strongest, optionally weighted by the
 //      edge prior exp(−½((s − r)/(edge_prior·r))²) (edge_prior > 0; never on the first frame or
 //      in detect(), where r is not yet a measured radius). The prior keeps a needle echo beside
-//      the target from winning on the rays that meet it, but it is off by default: it makes the
-//      liver Case I target of 4 mm diameter diverge (libs/ultrasound/README.md). An edge needs
-//      S ≥ min_step grey levels.
+//      the target from winning on the rays that meet it. It is centred on the template match, so
+//      it relies on that match being within ~edge_prior·r of the target (libs/ultrasound/README.md).
+//      An edge needs S ≥ min_step grey levels.
 //   4. CIRCLE_FITTING: robust least squares (circle_fit.hpp) in metric in-plane coordinates
 //      (anisotropic pixels are handled), giving the new c, r.
 //   5. EXTRACT_PIXEL_PATCH at the new centre (sub-pixel, bilinear) → new template.
@@ -52,7 +52,7 @@ struct TrackerConfig {
   double band_min = 0.5;            // edge search band on each ray, × r
   double band_max = 1.5;
   double edge_window = 0.5e-3;      // m, half width w of the step filter
-  double edge_prior = 0.0;          // σ of the edge prior around the tracked radius, × r (0: off)
+  double edge_prior = 0.25;         // σ of the edge prior around the tracked radius, × r (0: off)
   double presmooth_sigma = 0.5e-3;  // m, Gaussian smoothing of the rays' region before sampling (0: none)
   double min_step = 4.0;            // grey levels, weakest accepted edge
   double detect_min_contrast = 25.0; // grey levels, disc-minus-annulus contrast a detection needs
