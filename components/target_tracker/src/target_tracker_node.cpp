@@ -50,7 +50,9 @@ TargetTrackerNode::Params TargetTrackerNode::Params::load(runtime::ParamReader& 
   t.radius_min = r.optional("radius_min_m", t.radius_min, "m", "smallest plausible in-plane radius", Range{1e-4, 0.05});
   t.radius_max = r.optional("radius_max_m", t.radius_max, "m", "largest plausible in-plane radius", Range{1e-4, 0.05});
   t.polarity = polarity_from(r.choice("polarity", "bright", {"bright", "dark", "any"}, "target brighter or darker than its surroundings"));
-  p.slice_x = r.optional("slice_x_m", p.slice_x, "m", "probe x of the image plane (UsImage does not carry it)", Range{-0.5, 0.5});
+  if (r.has("slice_x_m"))
+    r.fail("slice_x_m", "is no longer a parameter: each image carries its plane's probe x (UsImage.origin_x, "
+                        "us_imager's slice_x_m or the OpenIGTLink IMAGE matrix)");
   if (r.has("X_0_probe_p_m") || r.has("X_0_probe_q_wxyz")) {
     const auto pos = r.required<std::array<double, 3>>("X_0_probe_p_m", "m", "registered probe position in F0");
     const auto quat = r.required<std::array<double, 4>>("X_0_probe_q_wxyz", "", "registered probe orientation in F0 (w, x, y, z)");
@@ -79,7 +81,7 @@ TargetTrackerNode::TargetTrackerNode(runtime::Context& ctx, const Params& params
 }
 
 void TargetTrackerNode::on_image(const imaging::UsImage& msg) {
-  if (const auto problem = decode(msg, params_.slice_x, decoded_); !problem.empty()) {
+  if (const auto problem = decode(msg, decoded_); !problem.empty()) {
     ++rejected_;
     ctx_.event(runtime::Severity::warn, "frame " + std::to_string(msg.seq()) + " rejected: " + problem);
     return;

@@ -8,7 +8,7 @@
 
 namespace nsteer::target_tracker {
 
-std::string decode(const imaging::UsImage& msg, double slice_x, DecodedImage& out) {
+std::string decode(const imaging::UsImage& msg, DecodedImage& out) {
   std::size_t bytes_per_pixel = 0;
   switch (msg.encoding()) {
     case imaging::ENCODING_MONO8: bytes_per_pixel = 1; break;
@@ -31,7 +31,7 @@ std::string decode(const imaging::UsImage& msg, double slice_x, DecodedImage& ou
   g.spacing_v = msg.pixel_spacing_v();
   g.origin_u = msg.origin_u();
   g.origin_v = msg.origin_v();
-  g.slice_x = slice_x;
+  g.slice_x = msg.origin_x();
   if (const auto problem = g.check(); !problem.empty()) return problem;
   if (!msgs::is_finite(msg.X_0_probe())) return "X_0_probe is not a finite pose with a unit quaternion";
   out.geometry = g;

@@ -74,9 +74,9 @@ std::optional<ultrasound::ImageGeometry> matrix_geometry(const igtl::Image& im,
       return std::nullopt;
     }
   }
-  if (std::abs(p_probe_first.x() - configured.slice_x) > kMatrixSliceTolerance) {
-    *error = "IMAGE plane at probe x = " + std::to_string(p_probe_first.x()) + " m, slice_x_m is " +
-             std::to_string(configured.slice_x) + " m";
+  g.slice_x = p_probe_first.x();  // the plane's probe x: UsImage.origin_x
+  if (!(std::abs(g.slice_x) <= 0.5)) {
+    *error = "IMAGE plane at probe x = " + std::to_string(g.slice_x) + " m is outside [-0.5, 0.5] m";
     return std::nullopt;
   }
   return g;

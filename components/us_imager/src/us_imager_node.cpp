@@ -39,6 +39,7 @@ imaging::UsImage to_msg(const cv::Mat& mono8, const ultrasound::ImageGeometry& g
   m.pixel_spacing_v(g.spacing_v);
   m.origin_u(g.origin_u);
   m.origin_v(g.origin_v);
+  m.origin_x(g.slice_x);
   m.encoding(imaging::ENCODING_MONO8);
   m.X_0_probe(msgs::to_msg(X_0_probe));
   auto& data = m.data();
@@ -62,7 +63,10 @@ UsImagerNode::Params UsImagerNode::Params::load(runtime::ParamReader& r, std::st
   g.spacing_v = r.optional("spacing_v_m", g.spacing_v, "m", "pixel spacing along probe z", Range{1e-6, 0.01});
   g.origin_u = r.optional("origin_u_m", g.origin_u, "m", "probe y of column 0", Range{-1.0, 1.0});
   g.origin_v = r.optional("origin_v_m", g.origin_v, "m", "probe z of row 0", Range{-1.0, 1.0});
-  g.slice_x = r.optional("slice_x_m", g.slice_x, "m", "probe x of the image plane", Range{-0.5, 0.5});
+  p.slice_x_configured = r.has("slice_x_m");
+  g.slice_x = r.optional("slice_x_m", g.slice_x, "m",
+                         "probe x of the image plane, sent as UsImage.origin_x (openigtlink: when the IMAGE matrix carries none)",
+                         Range{-0.5, 0.5});
   if (backend == "sim" || backend == "video") {
     p.period = r.optional("period_s", p.period, "s", "acquisition period", Range{1e-3, 10.0});
   }
@@ -328,6 +332,20 @@ void UsImagerNode::publish_igtl(const devices::igtl::ReceivedImage& received) {
     warn_dropped(received.receive_time, "OpenIGTLink: IMAGE from '" + received.device_name + "' dropped: " + error);
     return;
   }
+  // A configured slice_x_m the IMAGE matrix contradicts: the matrix's plane goes out, said once
+  // per plane position (moves under 0.1 mm are not a new one): the parameter is not silently dropped.
+  const bool slice_mismatch = frame->geometry_from_matrix && params_.slice_x_configured &&
+                              std::abs(frame->geometry.slice_x - params_.geometry.slice_x) > kMatrixSliceTolerance;
+  if (slice_mismatch &&
+      (!igtl_slice_warned_ || std::abs(*igtl_slice_warned_ - frame->geometry.slice_x) > kMatrixSliceTolerance)) {
+    ctx_.event(runtime::Severity::warn, "OpenIGTLink: the IMAGE matrix puts the image plane at probe x = " +
+                                            std::to_string(frame->geometry.slice_x) + " m, slice_x_m is " +
+                                            std::to_string(params_.geometry.slice_x) +
+                                            " m: publishing the matrix's (origin_x); set geometry_source: config to use the parameter");
+    igtl_slice_warned_ = frame->geometry.slice_x;
+  } else if (!slice_mismatch) {
+    igtl_slice_warned_.reset();
+  }
   if (igtl_geometry_from_matrix_ != frame->geometry_from_matrix) {  // say which geometry goes out
     const auto& g = frame->geometry;
     const char* source = frame->geometry_from_matrix                             ? "the IMAGE matrix"
@@ -336,7 +354,7 @@ void UsImagerNode::publish_igtl(const devices::igtl::ReceivedImage& received) {
     ctx_.event(runtime::Severity::info, std::string("OpenIGTLink: pixel geometry from ") + source + ": spacing " +
                                             std::to_string(g.spacing_u) + " x " + std::to_string(g.spacing_v) +
                                             " m, origin (" + std::to_string(g.origin_u) + ", " + std::to_string(g.origin_v) +
-                                            ") m");
+                                            ") m, plane at probe x " + std::to_string(g.slice_x) + " m");
     igtl_geometry_from_matrix_ = frame->geometry_from_matrix;
   }
   out_.write(to_msg(frame->mono8, frame->geometry, *params_.X_0_probe, stamp));

@@ -43,6 +43,7 @@ TEST(TargetTrackerDds, AnswersAnImageWithItsTarget) {
   m.pixel_spacing_v(cfg.geometry.spacing_v);
   m.origin_u(cfg.geometry.origin_u);
   m.origin_v(cfg.geometry.origin_v);
+  m.origin_x(cfg.geometry.slice_x);
   m.encoding(imaging::ENCODING_MONO8);
   m.X_0_probe(msgs::to_msg(Eigen::Isometry3d(Eigen::Isometry3d::Identity())));
   m.data().assign(image.data, image.data + image.total());

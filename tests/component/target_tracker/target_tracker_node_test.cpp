@@ -42,6 +42,7 @@ imaging::UsImage to_msg(const cv::Mat& image, const ultrasound::ImageGeometry& g
   m.pixel_spacing_v(g.spacing_v);
   m.origin_u(g.origin_u);
   m.origin_v(g.origin_v);
+  m.origin_x(g.slice_x);  // the image plane's probe x travels with the image
   m.encoding(imaging::ENCODING_MONO8);
   m.X_0_probe(msgs::to_msg(X_0_probe));
   m.data().assign(image.data, image.data + image.total());
@@ -115,7 +116,7 @@ std::string config_yaml(const Fixture& f) {
   std::ostringstream s;
   s << std::setprecision(17);
   s << "{init: config, center_px: [" << c.x() << ", " << c.y() << "], radius_px: " << f.radius / 0.25e-3
-    << ", slice_x_m: " << f.p_probe_target.x() << "}";
+    << "}";
   return s.str();
 }
 
@@ -132,6 +133,7 @@ TEST(TargetTrackerNode, TracksCase1InF0WithTheImageStamp) {
     sum += (msgs::to_eigen(t.p_0_target()) - f.p_0_target(time)).norm();
     // p_0 = X_0_probe · p_probe: the adapter, checked against the probe-frame field.
     EXPECT_LT((msgs::to_eigen(t.p_0_target()) - f.X_0_probe * msgs::to_eigen(t.p_probe_target())).norm(), 1e-12);
+    EXPECT_EQ(t.p_probe_target().x(), f.p_probe_target.x());  // the image's origin_x, exactly
     EXPECT_EQ(t.rays_end_px().size(), 32u);
     EXPECT_EQ(t.edge_inlier().size(), 32u);
   }
@@ -146,7 +148,7 @@ TEST(TargetTrackerNode, DetectsByDefaultAndUsesTheConfiguredProbePose) {
   s << std::setprecision(17);
   const Eigen::Vector3d p = f.X_0_probe.translation() + Eigen::Vector3d(0, 2e-3, 0);
   const Eigen::Quaterniond q(f.X_0_probe.linear());
-  s << "{slice_x_m: " << f.p_probe_target.x() << ", X_0_probe_p_m: [" << p.x() << ", " << p.y() << ", " << p.z()
+  s << "{X_0_probe_p_m: [" << p.x() << ", " << p.y() << ", " << p.z()
     << "], X_0_probe_q_wxyz: [" << q.w() << ", " << q.x() << ", " << q.y() << ", " << q.z() << "]}";
   const auto out = run(f, params(s.str()), 20);
   ASSERT_EQ(out.targets.size(), 20u);
@@ -186,10 +188,13 @@ TEST(TargetTrackerNode, BadFramesAreRejectedWithAnEventAndChangeNothing) {
   m = good;
   m.pixel_spacing_u(0.0);
   bad.push_back(m);  // zero pixel spacing
+  m = good;
+  m.origin_x(std::nan(""));
+  bad.push_back(m);  // no image plane
   const auto p = params(config_yaml(f));
   const auto clean = run(f, p, 12);
   const auto disturbed = run(f, p, 12, bad, 5);
-  EXPECT_EQ(disturbed.rejected, 5u);
+  EXPECT_EQ(disturbed.rejected, 6u);
   ASSERT_EQ(disturbed.targets.size(), clean.targets.size());  // nothing published for a bad frame
   for (std::size_t k = 0; k < clean.targets.size(); ++k) {
     EXPECT_EQ(clean.targets[k].p_0_target(), disturbed.targets[k].p_0_target()) << k;
@@ -208,6 +213,24 @@ TEST(TargetTrackerNode, BadFramesAreRejectedWithAnEventAndChangeNothing) {
   EXPECT_TRUE(has("bytes, 200x256"));
   EXPECT_TRUE(has("unknown pixel encoding 7"));
   EXPECT_TRUE(has("spacing u"));
+  EXPECT_TRUE(has("image origin is not finite"));
+}
+
+// The plane's probe x comes with each image: a second plane 3 mm further along probe x moves
+// p_probe_target.x (and p_0) by exactly that, with no parameter to keep in step.
+TEST(TargetTrackerNode, TakesThePlanePositionFromTheImage) {
+  Fixture f;
+  const auto base = run(f, params(config_yaml(f)), 5);
+  Fixture g;
+  g.p_probe_target.x() += 3e-3;
+  g.cfg.geometry.slice_x = g.p_probe_target.x();
+  const auto moved = run(g, params(config_yaml(g)), 5);
+  ASSERT_EQ(base.targets.size(), 5u);
+  ASSERT_EQ(moved.targets.size(), 5u);
+  for (std::size_t k = 0; k < 5; ++k) {
+    ASSERT_TRUE(moved.targets[k].valid());
+    EXPECT_NEAR(moved.targets[k].p_probe_target().x() - base.targets[k].p_probe_target().x(), 3e-3, 1e-15);
+  }
 }
 
 TEST(TargetTrackerNode, ParamsRejectBadConfigNamingTheKey) {
@@ -224,6 +247,7 @@ TEST(TargetTrackerNode, ParamsRejectBadConfigNamingTheKey) {
   fails_with("{init: guess}", "init");
   fails_with("{X_0_probe_p_m: [0, 0, 0], X_0_probe_q_wxyz: [2, 0, 0, 0]}", "unit quaternion");
   fails_with("{nrays: 32}", "nrays");  // unknown key
+  fails_with("{slice_x_m: -0.0175}", "UsImage.origin_x");  // no longer a parameter: say where it went
 }
 
 TEST(TargetTrackerNode, ReadmeListsTheDeclaredTopics) {

@@ -90,6 +90,7 @@ TEST(UsImagerSim, FramesEvery110msPublished350msLaterStampedAtAcquisition) {
     EXPECT_EQ(m.width(), 256u);
     EXPECT_EQ(m.encoding(), imaging::ENCODING_MONO8);
     EXPECT_EQ(m.data().size(), 256u * 256u);
+    EXPECT_EQ(m.origin_x(), 0.0);  // slice_x_m default
     const double acquired = 0.11 * static_cast<double>(k + 1);
     EXPECT_NEAR(runtime::to_seconds(m.stamp()), acquired, 0.0011);           // the truth sample it drew
     EXPECT_NEAR(runtime::to_seconds(got[k].at) - acquired, 0.35, 0.0051);    // latency, poll granularity
@@ -146,7 +147,7 @@ TEST(UsImagerSequence, PublishesThePngsAtTheRecordedIntervalsWithTheirPoses) {
   write_sequence(dir.path, 5, images);
   runtime::SimExecutor exec({.seed = 1, .codecs = &msgs::codecs()});
   auto& ctx = exec.make_context({"imager", "us_imager", "image_sequence", "sim"});
-  UsImagerNode node(ctx, params("{folder: '" + dir.path.string() + "', spacing_u_m: 0.0002}", "image_sequence"));
+  UsImagerNode node(ctx, params("{folder: '" + dir.path.string() + "', spacing_u_m: 0.0002, slice_x_m: -0.0175}", "image_sequence"));
   auto& probe = exec.make_context({"probe", "test", "", "sim"});
   std::vector<imaging::UsImage> got;
   probe.subscribe<imaging::UsImage>("imaging/us_image", Qos::image, [&](const imaging::UsImage& m) { got.push_back(m); });
@@ -156,6 +157,7 @@ TEST(UsImagerSequence, PublishesThePngsAtTheRecordedIntervalsWithTheirPoses) {
     EXPECT_EQ(got[k].width(), 64u);
     EXPECT_EQ(got[k].height(), 40u);
     EXPECT_DOUBLE_EQ(got[k].pixel_spacing_u(), 0.0002);
+    EXPECT_DOUBLE_EQ(got[k].origin_x(), -0.0175);  // the plane's probe x travels with the image
     EXPECT_TRUE(std::equal(got[k].data().begin(), got[k].data().end(), images[k].data));
     EXPECT_NEAR(got[k].X_0_probe().p().x(), 0.1 * static_cast<double>(k), 1e-12);
     if (k > 0) {
@@ -208,7 +210,7 @@ TEST(UsImagerVideo, ReadsAVideoFileAsGreyFramesAndNamesAMissingOne) {
   }
   runtime::SimExecutor exec({.seed = 1, .codecs = &msgs::codecs()});
   auto& ctx = exec.make_context({"imager", "us_imager", "video", "sim"});
-  UsImagerNode node(ctx, params("{device: '" + file + "', period_s: 0.1, latency_s: 0.05, X_0_probe_p_m: [0, 0, 0], "
+  UsImagerNode node(ctx, params("{device: '" + file + "', period_s: 0.1, latency_s: 0.05, slice_x_m: 0.003, X_0_probe_p_m: [0, 0, 0], "
                                 "X_0_probe_q_wxyz: [1, 0, 0, 0]}",
                                 "video"));
   auto& probe = exec.make_context({"probe", "test", "", "sim"});
@@ -219,6 +221,7 @@ TEST(UsImagerVideo, ReadsAVideoFileAsGreyFramesAndNamesAMissingOne) {
   for (std::size_t k = 0; k < 4; ++k) {
     EXPECT_EQ(got[k].width(), 64u);
     EXPECT_EQ(got[k].data().size(), 64u * 48u);
+    EXPECT_DOUBLE_EQ(got[k].origin_x(), 0.003);
     EXPECT_NEAR(got[k].data()[100], 40.0 * static_cast<double>(k) + 20.0, 4.0);  // grey, JPEG-lossy
     EXPECT_EQ(got[k].stamp(), runtime::from_seconds(0.1 * static_cast<double>(k + 1)) - runtime::from_seconds(0.05));
   }

@@ -70,6 +70,7 @@ TEST(UsImagerIgtlFrame, MatrixGeometryPutsTheMatrixCentreAtTheImageCentre) {
   // Pixel (0, 0) by hand: 1 − 0.2·31.5 = −5.3 mm, 30 − 0.3·23.5 = 22.95 mm.
   EXPECT_NEAR(f->geometry.origin_u, -5.3e-3, 1e-9);
   EXPECT_NEAR(f->geometry.origin_v, 22.95e-3, 1e-9);
+  EXPECT_EQ(f->geometry.slice_x, 0.0);  // the plane's probe x (UsImage.origin_x): p.x = 0
   // The image centre maps back to the matrix position p.
   const Eigen::Vector2d centre = f->geometry.pixel_to_plane({31.5, 23.5});
   EXPECT_NEAR(centre.x(), 1.0e-3, 1e-9);
@@ -82,6 +83,7 @@ TEST(UsImagerIgtlFrame, IdentityOrZeroMatrixOrGeometrySourceConfigUsesTheParamet
   ultrasound::ImageGeometry configured;
   configured.spacing_u = 0.11e-3;
   configured.origin_v = 5e-3;
+  configured.slice_x = -17.5e-3;
   igtl::Image identity = fakes::make_test_image(32, 16, 1.0f);
   identity.matrix = {1, 0, 0, 0, 1, 0, 0, 0, 1, 7, 8, 9};
   igtl::Image zero = identity;
@@ -95,6 +97,7 @@ TEST(UsImagerIgtlFrame, IdentityOrZeroMatrixOrGeometrySourceConfigUsesTheParamet
     EXPECT_FALSE(f->geometry_from_matrix);
     EXPECT_DOUBLE_EQ(f->geometry.spacing_u, 0.11e-3);
     EXPECT_DOUBLE_EQ(f->geometry.origin_v, 5e-3);
+    EXPECT_DOUBLE_EQ(f->geometry.slice_x, -17.5e-3);
     EXPECT_EQ(f->geometry.width, 32);
     EXPECT_EQ(f->geometry.height, 16);
   }
@@ -139,9 +142,9 @@ TEST(UsImagerIgtlFrame, RefusesWhatAUsImageCannotCarry) {
   const float c = std::cos(0.0175f) * 0.2f, s = std::sin(0.0175f) * 0.2f;
   im.matrix = {0, c, s, 0, -s, c, 0.5f, 0, 0, 0, 1, 30};
   EXPECT_NE(refusal(im).find("not an image of the probe y-z plane"), std::string::npos);
-  // The plane 1 mm off slice_x, a spacing of 20 mm.
-  im.matrix = {0, 0.2f, 0, 0, 0, 0.3f, 0.5f, 0, 0, 1.0f, 1, 30};
-  EXPECT_NE(refusal(im).find("plane at probe x"), std::string::npos);
+  // A plane 0.6 m off the probe, a spacing of 20 mm.
+  im.matrix = {0, 0.2f, 0, 0, 0, 0.3f, 0.5f, 0, 0, 600.0f, 1, 30};
+  EXPECT_NE(refusal(im).find("plane at probe x = 0.6"), std::string::npos);
   im.matrix = {0, 20.0f, 0, 0, 0, 0.3f, 0.5f, 0, 0, 0, 1, 30};
   EXPECT_NE(refusal(im).find("outside [1e-6, 0.01] m"), std::string::npos);
   // The same matrices are fine when the parameters give the geometry.
@@ -191,7 +194,7 @@ struct Rig {
 
 TEST(UsImagerOpenIgtlink, ImagesArriveWithSizeDataGeometryPoseAndReceiveStamps) {
   fakes::FakeIgtlServer server;
-  Rig rig(yaml(server.port(), "device_name: Image_Probe, latency_s: 0.05"));
+  Rig rig(yaml(server.port(), "device_name: Image_Probe, latency_s: 0.05, slice_x_m: 0.002"));
   ASSERT_TRUE(run_realtime_until(rig.sim, [&] { return server.client_connected(); }));
   EXPECT_EQ(rig.events(Severity::info, "connected to 127.0.0.1:" + std::to_string(server.port())), 1);
   const igtl::Image im = probe_image(64, 48);
@@ -214,6 +217,9 @@ TEST(UsImagerOpenIgtlink, ImagesArriveWithSizeDataGeometryPoseAndReceiveStamps) 
   EXPECT_NEAR(a.pixel_spacing_v(), 0.3e-3, 1e-9);
   EXPECT_NEAR(a.origin_u(), -5.3e-3, 1e-9);
   EXPECT_NEAR(a.origin_v(), 22.95e-3, 1e-9);
+  EXPECT_EQ(a.origin_x(), 0.0);  // the matrix's plane, not slice_x_m ...
+  // ... which it contradicts: said once (both images), not silently dropped.
+  EXPECT_EQ(rig.events(Severity::warn, "slice_x_m is 0.002"), 1);
   EXPECT_LT((msgs::to_eigen(a.X_0_probe().p()) - kProbeP).norm(), 1e-12);
   // stamp = receive time − latency_s, the receive time between the send and now.
   for (const auto& m : rig.images.got) {

@@ -37,7 +37,7 @@ target_tracker::TargetTrackerNode::Params tracker_params(const ultrasound::Simul
   const Eigen::Vector2d c = cfg.geometry.probe_to_pixel(p_probe_target);
   std::ostringstream s;
   s << "{init: config, center_px: [" << c.x() << ", " << c.y() << "], radius_px: " << radius / 0.25e-3
-    << ", slice_x_m: " << p_probe_target.x() << "}";
+    << "}";
   runtime::ParamReader r(YAML::Load(s.str()), "test.yaml", "params");
   auto p = target_tracker::TargetTrackerNode::Params::load(r, "");
   r.finish();
@@ -99,6 +99,7 @@ TEST(TrackerReplay, ReplayedImagesReproduceTheRecordedTargets) {
       m.pixel_spacing_v(cfg.geometry.spacing_v);
       m.origin_u(cfg.geometry.origin_u);
       m.origin_v(cfg.geometry.origin_v);
+      m.origin_x(cfg.geometry.slice_x);
       m.encoding(imaging::ENCODING_MONO8);
       m.X_0_probe(msgs::to_msg(X_0_probe));
       m.data().assign(image.data, image.data + image.total());

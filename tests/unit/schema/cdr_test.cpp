@@ -134,6 +134,7 @@ imaging::UsImage make_us_image() {
   m.pixel_spacing_v(-2.25e-4);
   m.origin_u(-0.019);
   m.origin_v(0.003);
+  m.origin_x(-0.0175);
   m.encoding(imaging::ENCODING_MONO16);
   m.X_0_probe(pose(0.1, -0.2, 0.3, 0.5, -0.5, 0.5, -0.5));
   std::vector<std::uint8_t> data(30);
@@ -144,7 +145,7 @@ imaging::UsImage make_us_image() {
 
 void check(const Json& j, const imaging::UsImage& m) {
   expect_members(j, {"stamp", "seq", "width", "height", "pixel_spacing_u", "pixel_spacing_v", "origin_u",
-                     "origin_v", "encoding", "X_0_probe", "data"});
+                     "origin_v", "origin_x", "encoding", "X_0_probe", "data"});
   CHECK_I(j, m, stamp);
   CHECK_U(j, m, seq);
   CHECK_U(j, m, width);
@@ -153,6 +154,7 @@ void check(const Json& j, const imaging::UsImage& m) {
   CHECK_D(j, m, pixel_spacing_v);
   CHECK_D(j, m, origin_u);
   CHECK_D(j, m, origin_v);
+  CHECK_D(j, m, origin_x);
   EXPECT_EQ(j.at("encoding").as_string(), "ENCODING_MONO16");
   CHECK_POSE(j, m, X_0_probe);
   EXPECT_EQ(j.at("data").as_bytes(), m.data());

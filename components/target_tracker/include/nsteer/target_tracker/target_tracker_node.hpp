@@ -7,7 +7,8 @@
 //          p_probe_target (m, probe frame), p_0_target (m, F0) = X_0_probe · p_probe_target with
 //          the registered probe pose (from the parameters when given, else the image's);
 //          valid=false with a reason when lost (no position: the fields are zero)
-// Frames: image (u, v) px → probe (slice_x, y, z) m → F0.
+// Frames: image (u, v) px → probe (origin_x, y, z) m (origin_x: the image plane's probe x, from
+// the message) → F0.
 // A frame that fails decoding (empty, truncated, wrongly sized, unknown encoding, zero pixel
 // spacing, bad pose) is rejected with a warn event, counted, and changes nothing.
 #pragma once
@@ -36,7 +37,6 @@ class TargetTrackerNode : public runtime::Node {
     bool init_from_config = false;                 // init: config | detect
     std::array<double, 2> center_px{0.0, 0.0};     // init = config
     double radius_px = 0.0;                        // init = config
-    double slice_x = 0.0;                          // m, probe x of the image plane
     std::optional<Eigen::Isometry3d> X_0_probe;    // registered probe pose; empty: the image's
     static Params load(runtime::ParamReader& r, std::string_view backend);
   };

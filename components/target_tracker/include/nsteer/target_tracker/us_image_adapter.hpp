@@ -20,7 +20,7 @@ struct DecodedImage {
 
 // Empty string on success; otherwise why the frame is rejected (empty, truncated or wrongly sized
 // data, unknown encoding, zero / non-finite pixel spacing, non-finite origin, invalid pose).
-// slice_x: probe x of the image plane (m); UsImage does not carry it (see the README).
-std::string decode(const imaging::UsImage& msg, double slice_x, DecodedImage& out);
+// The image plane's probe x (geometry.slice_x) is the message's origin_x.
+std::string decode(const imaging::UsImage& msg, DecodedImage& out);
 
 }  // namespace nsteer::target_tracker

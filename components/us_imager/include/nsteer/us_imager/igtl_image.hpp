@@ -7,9 +7,10 @@
 // Geometry, GeometrySource::message: the IMAGE matrix is read as the image-to-probe transform
 // (mm): pixel (i, j) is at  p_probe = p + t·(i − (W−1)/2) + s·(j − (H−1)/2)  (p = the image
 // centre, the OpenIGTLink convention). It is usable when t points along +probe y and s along
-// +probe z (within kMatrixAxisTolerance rad) and the plane lies at x = slice_x (within
-// kMatrixSliceTolerance m); then
-//   spacing_u = |t|,  spacing_v = |s|,  (origin_u, origin_v) = (y, z) of p − t·(W−1)/2 − s·(H−1)/2.
+// +probe z (within kMatrixAxisTolerance rad); then
+//   spacing_u = |t|,  spacing_v = |s|,  (slice_x, origin_u, origin_v) = (x, y, z) of p − t·(W−1)/2 − s·(H−1)/2
+// (slice_x goes out as UsImage.origin_x; the node reports a configured slice_x_m it contradicts
+// by more than kMatrixSliceTolerance m).
 // An identity or all-zero 3×3 part (what a sender with no image transform sends) carries no
 // geometry: the configured one is used. Any other matrix cannot be represented by a UsImage and
 // the image is refused rather than published with a wrong geometry. The coordinate field

@@ -5,8 +5,8 @@
 //          at the recorded intervals; video: every period_s; openigtlink: as the server
 //          sends them   QoS image
 //          stamp = acquisition time (ns), X_0_probe = the registered probe pose, MONO8,
-//          pixel spacing and origin (m, probe frame) from the parameters (openigtlink: from
-//          the IMAGE matrix when it carries them, igtl_image.hpp)
+//          pixel spacing, origin_u/v and origin_x (the image plane's probe x, m) from the
+//          parameters (openigtlink: from the IMAGE matrix when it carries them, igtl_image.hpp)
 //   reads  sim/truth         nsteer::sim::SimTruth     (sim backend only, 1 kHz)   QoS state
 // Backends
 //   sim             renders the latest sim/truth with libs/ultrasound's BModeSimulator at each
@@ -51,7 +51,8 @@ class UsImagerNode : public runtime::Node {
  public:
   struct Params {
     std::string backend;
-    ultrasound::ImageGeometry geometry;       // width/height: sim only (others take the image's)
+    ultrasound::ImageGeometry geometry;       // width/height: sim only (others take the image's); slice_x → origin_x
+    bool slice_x_configured = false;          // slice_x_m given (openigtlink: a matrix contradicting it is an event)
     std::optional<Eigen::Isometry3d> X_0_probe;  // registered probe pose; sim default: the true pose
     double period = 0.11;                     // s (sim, video)
     double latency = 0.35;                    // s (sim; video, openigtlink: subtracted from the receive time)
@@ -128,6 +129,7 @@ class UsImagerNode : public runtime::Node {
   bool igtl_silent_ = false;                      // "no image" reported, no image since
   std::optional<runtime::Nanos> igtl_last_image_;  // or the first connection time
   std::optional<bool> igtl_geometry_from_matrix_;  // reported when it changes
+  std::optional<double> igtl_slice_warned_;        // matrix plane x last reported as contradicting slice_x_m
   std::uint64_t igtl_refused_ = 0;                // dropped here (format, geometry, stamp)
   std::optional<runtime::Nanos> igtl_warned_at_;  // drop warnings: at most one a second
   std::uint64_t igtl_unreported_ = 0;
