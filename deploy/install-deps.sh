@@ -20,6 +20,7 @@ packages=(
   gnuplot-nox
   # process and network tools used by tests (ip netns, ps)
   iproute2 procps
+  nftables  # the no-multicast network namespaces of tests/distributed
   # operator console: HTTP server, JSON; chromium (and node) for its browser test
   libcpp-httplib-dev nlohmann-json3-dev chromium nodejs
 )

@@ -119,7 +119,10 @@ processes:
     nodes:
       - name: recorder
         component: recorder
-        params: {output: runs/three_hosts/recording.mcap, participant_profile: udp_only, autostart: true, exclude: ["sim/truth"]}
+        # Its own participant reads qos_file itself (relative: from the working directory, the
+        # repository root); without qos_file it would ignore participant_profile.
+        params: {output: runs/three_hosts/recording.mcap, qos_file: deploy/qos/nsteer.xml, participant_profile: udp_only,
+                 autostart: true, exclude: ["sim/truth"]}
   - name: runner
     host: cell_pc
     on_exit: end_launch

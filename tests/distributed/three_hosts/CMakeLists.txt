@@ -9,14 +9,9 @@ set(three_host_components sim_world phantom_motion robot_driver nid_driver em_tr
     target_tracker needle_estimator steering_controller health_monitor recorder insertion_runner)
 nsteer_add_test(three_hosts_multicast_test SOURCES three_hosts_multicast_test.cpp DEPS nsteer_three_hosts
   LABELS distributed TIMEOUT 180 RUN_SERIAL)
-# The discovery-server variant is built but NOT registered with ctest yet: the clients find the
-# server (nsteer launch's check passes) but, with multicast off on the namespaces' links, no
-# heartbeat ever matched within 150 s, not even between processes of one namespace (on loopback
-# the same clients match, after ~1-2 s). Run it by hand: NSTEER_BIN_DIR=bin NSTEER_SOURCE_DIR=..
-# bin/three_hosts_discovery_server_test. Register it (as above) once it passes.
-add_executable(three_hosts_discovery_server_test three_hosts_discovery_server_test.cpp)
-target_link_libraries(three_hosts_discovery_server_test PRIVATE nsteer_three_hosts nsteer_test_main)
-_nsteer_common(three_hosts_discovery_server_test)
+# Without multicast anywhere (nftables drops it in every namespace): needs nft (nftables).
+nsteer_add_test(three_hosts_discovery_server_test SOURCES three_hosts_discovery_server_test.cpp
+  DEPS nsteer_three_hosts LABELS distributed TIMEOUT 180 RUN_SERIAL)
 foreach(t three_hosts_multicast_test three_hosts_discovery_server_test)
   add_dependencies(${t} nsteer)
   foreach(c ${three_host_components})

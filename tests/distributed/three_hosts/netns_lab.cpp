@@ -1,6 +1,12 @@
 #include "netns_lab.hpp"
 
+#include <arpa/inet.h>
+#include <fcntl.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <sched.h>
 #include <signal.h>
+#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -9,13 +15,17 @@
 #include <cstdlib>
 #include <string>
 #include <filesystem>
+#include <regex>
 #include <sstream>
 #include <stdexcept>
+#include <thread>
 
 namespace nsteer::testing {
 namespace {
 
 constexpr const char* kIp = "/usr/sbin/ip";
+constexpr const char* kNft = "/usr/sbin/nft";
+constexpr const char* kNoMulticastTable = "nsteer_no_multicast";
 constexpr const char* kNamePrefix = "nsteer-";  // nsteer-<pid>-<host>, nsteer-<pid>-sw
 
 std::string quote(const std::vector<std::string>& args) {
@@ -84,6 +94,53 @@ void remove_stale() {
   }
 }
 
+// Drops every IPv4 multicast datagram a host sends (output hook: before the kernel loops it
+// back to local sockets, so also inside the host) or receives.
+void block_multicast(const std::string& ns) {
+  if (::access(kNft, X_OK) != 0) {
+    throw std::runtime_error(std::string(kNft) + " not found: the no-multicast lab needs nftables (deploy/install-deps.sh)");
+  }
+  for (const char* hook : {"output", "input"}) {
+    must({"netns", "exec", ns, kNft, "add", "table", "ip", kNoMulticastTable});
+    must({"netns", "exec", ns, kNft, "add", "chain", "ip", kNoMulticastTable, hook, "{", "type", "filter", "hook",
+          hook, "priority", "0", ";", "}"});
+    must({"netns", "exec", ns, kNft, "add", "rule", "ip", kNoMulticastTable, hook, "ip", "daddr", "224.0.0.0/4",
+          "counter", "drop"});
+  }
+}
+
+// A UDP socket inside network namespace `ns`: made on a thread that joined it (a socket stays
+// in the namespace it was made in; the test's own threads are not moved).
+int socket_in(const std::string& ns) {
+  int fd = -1;
+  std::string error;
+  std::thread([&] {
+    const std::string path = "/run/netns/" + ns;
+    const int nsfd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (nsfd < 0) {
+      error = "cannot open " + path;
+      return;
+    }
+    if (::setns(nsfd, CLONE_NEWNET) != 0) error = "setns(" + path + ") failed";
+    ::close(nsfd);
+    if (error.empty()) fd = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+    if (error.empty() && fd < 0) error = "socket() in " + ns + " failed";
+  }).join();
+  if (!error.empty()) throw std::runtime_error("NetnsLab: " + error);
+  return fd;
+}
+
+in_addr to_addr(const std::string& text) {
+  in_addr a{};
+  if (::inet_pton(AF_INET, text.c_str(), &a) != 1) throw std::invalid_argument("NetnsLab: bad address " + text);
+  return a;
+}
+
+struct Fd {
+  int fd;
+  ~Fd() { ::close(fd); }
+};
+
 }  // namespace
 
 int NetnsLab::ip(const std::vector<std::string>& args, std::string* out) {
@@ -113,14 +170,18 @@ std::unique_ptr<NetnsLab> NetnsLab::create(const std::vector<std::pair<std::stri
     const std::string netns = lab->prefix_ + "-" + host;
     must({"netns", "add", netns});
     lab->created_.push_back(netns);
-    lab->hosts_.emplace_back(host, netns);
+    lab->hosts_.push_back({host, netns, address});
     const std::string port = "port" + std::to_string(i);
     must({"-n", sw, "link", "add", port, "type", "veth", "peer", "name", "eth0", "netns", netns});
     must({"-n", sw, "link", "set", port, "master", "br0", "up"});
     must({"-n", netns, "link", "set", "lo", "up"});
     must({"-n", netns, "addr", "add", address + "/24", "dev", "eth0"});
     must({"-n", netns, "link", "set", "eth0", "multicast", options.multicast ? "on" : "off", "up"});
-    if (options.multicast) must({"-n", netns, "route", "add", "224.0.0.0/4", "dev", "eth0"});
+    if (options.multicast) {
+      must({"-n", netns, "route", "add", "224.0.0.0/4", "dev", "eth0"});
+    } else {
+      block_multicast(netns);
+    }
   }
   return lab;
 }
@@ -133,11 +194,65 @@ NetnsLab::~NetnsLab() {
   }
 }
 
-const std::string& NetnsLab::ns(const std::string& host) const {
-  for (const auto& [name, netns] : hosts_) {
-    if (name == host) return netns;
+const NetnsLab::Host& NetnsLab::host(const std::string& name) const {
+  for (const auto& h : hosts_) {
+    if (h.name == name) return h;
   }
-  throw std::invalid_argument("NetnsLab: no host '" + host + "'");
+  throw std::invalid_argument("NetnsLab: no host '" + name + "'");
+}
+
+const std::string& NetnsLab::ns(const std::string& name) const { return host(name).ns; }
+
+bool NetnsLab::datagram_reaches(const std::string& from, const std::string& to, bool multicast) const {
+  constexpr std::uint16_t kPort = 7399;  // beside SPDP's 7400, so no participant reads it
+  const in_addr group = to_addr("239.255.0.1");
+  const in_addr from_address = to_addr(host(from).address);
+  const in_addr to_address = to_addr(host(to).address);
+  Fd rx{socket_in(ns(to))};
+  const int one = 1;
+  ::setsockopt(rx.fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
+  sockaddr_in bind_to{};
+  bind_to.sin_family = AF_INET;
+  bind_to.sin_port = htons(kPort);
+  bind_to.sin_addr.s_addr = htonl(INADDR_ANY);
+  if (::bind(rx.fd, reinterpret_cast<sockaddr*>(&bind_to), sizeof bind_to) != 0) {
+    throw std::runtime_error("NetnsLab: cannot bind the probe's receiver on " + to);
+  }
+  if (multicast) {
+    ip_mreq join{group, to_address};
+    if (::setsockopt(rx.fd, IPPROTO_IP, IP_ADD_MEMBERSHIP, &join, sizeof join) != 0) {
+      throw std::runtime_error("NetnsLab: the probe's receiver on " + to + " cannot join 239.255.0.1");
+    }
+  }
+  Fd tx{socket_in(ns(from))};
+  if (multicast) {
+    const unsigned char loop = 1;
+    ::setsockopt(tx.fd, IPPROTO_IP, IP_MULTICAST_IF, &from_address, sizeof from_address);
+    ::setsockopt(tx.fd, IPPROTO_IP, IP_MULTICAST_LOOP, &loop, sizeof loop);
+  }
+  sockaddr_in dest{};
+  dest.sin_family = AF_INET;
+  dest.sin_port = htons(kPort);
+  dest.sin_addr = multicast ? group : to_address;
+  const char payload[] = "nsteer netns probe";
+  for (int i = 0; i < 3; ++i) {
+    // A dropped multicast datagram fails with EPERM: that is the answer, not an error.
+    (void)::sendto(tx.fd, payload, sizeof payload, 0, reinterpret_cast<sockaddr*>(&dest), sizeof dest);
+  }
+  pollfd p{rx.fd, POLLIN, 0};
+  if (::poll(&p, 1, 300) <= 0) return false;
+  char buf[64];
+  const ssize_t n = ::recv(rx.fd, buf, sizeof buf, 0);
+  return n == static_cast<ssize_t>(sizeof payload);
+}
+
+long NetnsLab::dropped_multicast(const std::string& name) const {
+  std::string out;
+  if (ip({"netns", "exec", ns(name), kNft, "list", "table", "ip", kNoMulticastTable}, &out) != 0) return 0;
+  long total = 0;
+  const std::regex counter(R"(counter packets (\d+))");
+  for (std::sregex_iterator it(out.begin(), out.end(), counter), end; it != end; ++it) total += std::stol((*it)[1]);
+  return total;
 }
 
 std::vector<std::string> NetnsLab::exec_argv(const std::string& host, const std::vector<std::string>& command) const {

@@ -19,8 +19,12 @@
 namespace nsteer::testing {
 
 struct NetnsOptions {
-  // A 224.0.0.0/4 route on each host's link, as on the lab's switch. Without it (and with the
-  // link's MULTICAST flag off) SPDP multicast cannot leave a host: only a discovery server works.
+  // true: a 224.0.0.0/4 route on each host's link, as on the lab's switch.
+  // false: no multicast at all, also not inside one host. Switching the link's MULTICAST flag
+  // off and leaving out the route is not enough: a socket with IP_MULTICAST_IF (as Fast DDS
+  // sets it) still sends multicast out of the link and loops it back locally. So each host
+  // also gets an nftables table that drops every IPv4 multicast datagram in its output and
+  // input hooks (needs `nft`, Debian package nftables). Only a discovery server works then.
   bool multicast = true;
 };
 
@@ -42,10 +46,23 @@ class NetnsLab {
   // Runs `ip -n NS ARGS...` style commands; returns the exit code (output to `out` if given).
   static int ip(const std::vector<std::string>& args, std::string* out = nullptr);
 
+  // Whether a UDP datagram sent on `from` reaches a socket on `to` within 300 ms, sent the way
+  // Fast DDS sends SPDP: to 239.255.0.1 with IP_MULTICAST_IF = from's address and multicast
+  // loop on (the receiver joined the group on to's address), or (multicast = false) to to's
+  // unicast address. Checks what the lab lets through; throws std::runtime_error when a
+  // socket cannot be set up. `from` == `to` checks delivery inside one host.
+  bool datagram_reaches(const std::string& from, const std::string& to, bool multicast) const;
+  // Multicast datagrams the nftables table of a host dropped so far (0 with multicast on).
+  long dropped_multicast(const std::string& host) const;
+
  private:
   NetnsLab() = default;
   std::string prefix_;                                       // nsteer-<pid>
-  std::vector<std::pair<std::string, std::string>> hosts_;  // host name -> namespace
+  struct Host {
+    std::string name, ns, address;
+  };
+  const Host& host(const std::string& name) const;
+  std::vector<Host> hosts_;
   std::vector<std::string> created_;                        // namespaces to delete
 };
 

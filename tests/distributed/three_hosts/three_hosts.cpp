@@ -53,6 +53,7 @@ fs::path write_short_launch_file(const fs::path& dir, int domain, Discovery disc
     root["discovery_server"] = YAML::Load("{host: cell_pc, port: 11811}");
     set("recorder", "participant_profile", YAML::Node("discovery_super_client"));
   }
+  set("recorder", "qos_file", YAML::Node(source_path("deploy/qos/nsteer.xml")));
   const fs::path file = dir / "sim_three_hosts_short.yaml";
   std::ofstream(file) << YAML::Dump(root) << "\n";
   return file;
@@ -77,10 +78,16 @@ void run_three_host_insertion(Discovery discovery) {
   std::string why;
   auto lab = NetnsLab::create(addresses, {.multicast = !ds}, &why);
   if (!lab) GTEST_SKIP() << why;
+  // What the lab lets through, probed as Fast DDS sends SPDP. Unicast always reaches the other
+  // host (the probe works); multicast reaches it only in the multicast variant. Without
+  // multicast it does not even reach a socket on the same host: simple discovery cannot work
+  // anywhere, so a completed insertion proves discovery went through the server.
+  ASSERT_TRUE(lab->datagram_reaches("rpi", "cell_pc", false)) << "unicast between the namespaces does not work";
   if (ds) {
-    // No route for multicast: simple discovery could not leave a host.
-    std::string route;
-    EXPECT_NE(NetnsLab::ip({"-n", lab->ns("rpi"), "route", "get", "239.255.0.1"}, &route), 0) << route;
+    ASSERT_FALSE(lab->datagram_reaches("rpi", "cell_pc", true)) << "multicast crosses the no-multicast lab";
+    ASSERT_FALSE(lab->datagram_reaches("cell_pc", "cell_pc", true)) << "multicast loops back inside a host";
+  } else {
+    ASSERT_TRUE(lab->datagram_reaches("rpi", "cell_pc", true)) << "multicast does not cross the multicast lab";
   }
 
   const std::string nsteer = bin_path("nsteer");
@@ -118,6 +125,11 @@ void run_three_host_insertion(Discovery discovery) {
         << out;
   }
   EXPECT_TRUE(fs::exists(dir / "run" / "result.json"));
+  // The recorder's own participant (a SUPER_CLIENT with a discovery server) saw the topics of
+  // every host: thousands of messages in a run.
+  const std::regex recorded(R"(recorder: stopped, (\d+) messages)");
+  ASSERT_TRUE(std::regex_search(out, m, recorded)) << out;
+  EXPECT_GT(std::stol(m[1]), 1000) << out;
 
   // The other shares ran the whole time (a process of theirs dying would have ended them) and
   // stop cleanly on SIGTERM, as systemd stops them.
@@ -129,6 +141,13 @@ void run_three_host_insertion(Discovery discovery) {
   EXPECT_NE(rpi->out().find("started 'nid'"), std::string::npos) << rpi->out();
   EXPECT_NE(us_pc->out().find("started 'imager'"), std::string::npos) << us_pc->out();
   if (server) server->terminate(2000ms);
+  if (ds) {
+    // Informational: multicast the participants (or the kernel's IGMP) tried to send and the lab
+    // dropped.
+    for (const auto& [host, address] : addresses) {
+      std::printf("  %s: %ld multicast datagrams dropped\n", host.c_str(), lab->dropped_multicast(host));
+    }
+  }
   fs::remove_all(dir);
 }
 
