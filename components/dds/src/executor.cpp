@@ -2,10 +2,12 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cerrno>
 #include <chrono>
 #include <condition_variable>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <deque>
 #include <filesystem>
 #include <map>
@@ -57,6 +59,28 @@ constexpr auto kMaxWait = std::chrono::milliseconds(20);
 constexpr auto kStoppingGrace = std::chrono::milliseconds(50);
 // Samples taken from one reader before other work gets a turn.
 constexpr int kTakeBatch = 64;
+
+// Test hook (README.md, "Clock"): NSTEER_TEST_CLOCK_OFFSET_NS=N shifts every wall-clock time
+// this executor produces or reports (Context::now(), heartbeat and event stamps, receive
+// times) by N ns, as if this machine's clock were off by N: how tests exercise the remote-clock
+// check of `nsteer launch` on one machine. Read once; a malformed value throws at start.
+Nanos clock_offset() {
+  static const Nanos offset = [] {
+    const char* env = std::getenv("NSTEER_TEST_CLOCK_OFFSET_NS");
+    if (env == nullptr || *env == '\0') return Nanos{0};
+    char* end = nullptr;
+    errno = 0;
+    const long long v = std::strtoll(env, &end, 10);
+    if (errno != 0 || *end != '\0' || v < -3'600'000'000'000LL || v > 3'600'000'000'000LL) {
+      throw std::runtime_error(std::string("NSTEER_TEST_CLOCK_OFFSET_NS: '") + env +
+                               "' is not an integer number of ns within +-1 h");
+    }
+    return static_cast<Nanos>(v);
+  }();
+  return offset;
+}
+
+Nanos clock_now() { return runtime::wall_clock_now() + clock_offset(); }
 
 constexpr runtime::Qos kAllQos[] = {runtime::Qos::sensor, runtime::Qos::state, runtime::Qos::command,
                                     runtime::Qos::image,  runtime::Qos::event, runtime::Qos::heartbeat};
@@ -148,7 +172,7 @@ class DdsExecutor::Impl {
     NodeContext(Impl& impl, runtime::NodeInfo info) : impl_(impl), info_(std::move(info)) {}
 
     const runtime::NodeInfo& info() const override { return info_; }
-    Nanos now() const override { return runtime::wall_clock_now(); }
+    Nanos now() const override { return clock_now(); }
 
     void every(Nanos period, std::function<void()> callback) override {
       if (period <= 0) throw std::invalid_argument("node '" + info_.name + "': timer period must be > 0");
@@ -228,6 +252,10 @@ class DdsExecutor::Impl {
   };
 
   explicit Impl(ExecutorOptions options) : options_(std::move(options)) {
+    if (const Nanos offset = clock_offset(); offset != 0) {
+      std::fprintf(stderr, "NSTEER_TEST_CLOCK_OFFSET_NS: this process's clock is shifted by %lld ns (test hook)\n",
+                   static_cast<long long>(offset));
+    }
     namespace fs = std::filesystem;
     auto* factory = fdds::DomainParticipantFactory::get_instance();
     const std::string& file = options_.qos_file;
@@ -418,7 +446,7 @@ class DdsExecutor::Impl {
                                              runtime::Qos::heartbeat);
     const auto [state, detail] = ctx.state();
     system::Heartbeat hb;
-    hb.stamp(runtime::wall_clock_now());
+    hb.stamp(clock_now());
     hb.seq(ctx.next_heartbeat_seq());
     hb.node(ctx.info().name);
     hb.component_name(ctx.info().component);
@@ -435,7 +463,7 @@ class DdsExecutor::Impl {
       fdds::DataWriter* writer =
           system_writer(event_writer_, "system/event", typeid(system::Event), runtime::Qos::event);
       system::Event ev;
-      ev.stamp(runtime::wall_clock_now());
+      ev.stamp(clock_now());
       ev.seq(ctx.next_event_seq());
       ev.severity(to_idl(severity));
       ev.node(ctx.info().name);
@@ -511,7 +539,7 @@ class DdsExecutor::Impl {
       if (entry.reader->take_next_sample(sample.get(), &info) != ReturnCode_t::RETCODE_OK) return;
       if (!info.valid_data) continue;
       const Nanos received = info.reception_timestamp.to_ns();
-      const runtime::SampleInfo si{received > 0 ? received : runtime::wall_clock_now()};
+      const runtime::SampleInfo si{received > 0 ? received + clock_offset() : clock_now()};
       guarded(entry.ctx, "callback", [&] { entry.fn(sample.get(), si); });
     }
     notify(entry);  // batch used up: come back after the others had their turn

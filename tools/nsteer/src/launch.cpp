@@ -3,7 +3,9 @@
 // Starts every process of a launch file (or only those of one host), prefixes and forwards
 // their output, stops them all on Ctrl-C / SIGTERM or after --duration, and exits non-zero
 // naming the process when one dies unexpectedly. Every node's parameters are checked before
-// anything starts (exit 2 with file:line and the key).
+// anything starts (exit 2 with file:line and the key). With --host, it also watches the other
+// hosts' heartbeats and warns (stderr and system/event) when a host's clock seems off by more
+// than 1 ms from this one's (clock_check.hpp says what the estimate can and cannot tell).
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
@@ -18,6 +20,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <memory>
 #include <stdexcept>
 #include <set>
 #include <string>
@@ -29,6 +32,8 @@
 #include <nsteer/runtime/component.hpp>
 #include <nsteer/runtime/launch.hpp>
 
+#include "clock_check.hpp"
+
 namespace nsteer::cli {
 namespace {
 
@@ -36,6 +41,8 @@ namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
 int g_signal_pipe[2] = {-1, -1};
+// A remote host whose clock is off by more than this is reported (clock_check.hpp).
+constexpr double kClockLimitMs = 1.0;
 
 void on_signal(int sig) {
   const char c = static_cast<char>(sig);
@@ -295,6 +302,15 @@ int launch_main(const Args& raw) {
     std::printf("nsteer launch: started '%s' (pid %d): %s\n", c.name.c_str(), c.pid, c.argv[0].c_str());
   }
   std::fflush(stdout);
+  // Made after the fork()s: a participant's threads must not exist when a child is forked.
+  std::unique_ptr<ClockCheck> clock_check;
+  if (!host.empty()) {
+    try {
+      clock_check = std::make_unique<ClockCheck>(spec, host, run_domain, kClockLimitMs);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "nsteer launch: the remote-clock check does not run: %s\n", e.what());
+    }
+  }
 
   const auto start = Clock::now();
   int rc = 0;
@@ -322,6 +338,7 @@ int launch_main(const Args& raw) {
     }
   }
   std::fflush(stdout);
+  clock_check.reset();  // before the nodes stop
   if (!stop_all(children, grace)) rc = 1;
   for (const auto& c : children) {
     const bool clean = WIFEXITED(c.status) ? WEXITSTATUS(c.status) == 0

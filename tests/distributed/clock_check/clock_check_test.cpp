@@ -1,0 +1,106 @@
+// The remote-clock check of `nsteer launch --host H` with a real clock offset: two "hosts" of
+// one launch file on this machine, host b's processes (and its launcher) running with their
+// clock shifted by NSTEER_TEST_CLOCK_OFFSET_NS (the DdsExecutor's test hook). Host a's
+// launcher must report b's clock off by the shift (to within 0.75 ms: on one machine the
+// minimum latencies of both hosts are alike), b's must report a's with the opposite sign, and
+// the warning must reach system/event. With no shift neither says anything.
+#include <chrono>
+#include <cmath>
+#include <regex>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include <nsteer/testing/domain.hpp>
+#include <nsteer/testing/launch_file.hpp>
+#include <nsteer/testing/probe.hpp>
+#include <nsteer/testing/process.hpp>
+
+#include "system.h"
+
+namespace nsteer::testing {
+namespace {
+
+using namespace std::chrono_literals;
+
+struct TwoHosts {
+  int domain = unique_domain();
+  TempLaunchFile file;
+  std::unique_ptr<ChildProcess> a, b;
+
+  explicit TwoHosts(long long b_offset_ns) : file(config(domain)) {
+    auto launch = [&](const std::string& host, long long offset) {
+      ProcessOptions o;
+      if (offset != 0) o.env = {"NSTEER_TEST_CLOCK_OFFSET_NS=" + std::to_string(offset)};
+      return std::make_unique<ChildProcess>(
+          bin_path("nsteer"), std::vector<std::string>{"launch", file.path(), "--host", host, "--duration", "6"}, o);
+    };
+    a = launch("a", 0);
+    b = launch("b", b_offset_ns);
+  }
+
+  static LaunchConfig config(int domain) {
+    LaunchConfig c;
+    c.domain = domain;
+    c.hosts = {"a", "b"};
+    c.processes = {{"pa", "a", {{"phantom_motion", "phantom_motion", "sim", ""}}},
+                   {"pb", "b", {{"nid_driver", "nid_driver", "sim", ""}}}};
+    return c;
+  }
+
+  void wait() {
+    EXPECT_EQ(a->wait_for_exit(30s), std::optional<int>(0)) << a->out() << a->err();
+    EXPECT_EQ(b->wait_for_exit(30s), std::optional<int>(0)) << b->out() << b->err();
+  }
+};
+
+// The offset a launcher reported for `remote`, in ms; nullopt if it reported none.
+std::optional<double> reported(const std::string& output, const std::string& remote) {
+  const std::regex line("clock check: host '" + remote + R"(' is ([-+]\d+\.\d\d) ms)");
+  std::smatch m;
+  if (!std::regex_search(output, m, line)) return std::nullopt;
+  return std::stod(m[1]);
+}
+
+TEST(ClockCheck, RemoteClockThreeMsAheadIsReportedByBothHosts) {
+  constexpr double kShiftMs = 3.0;
+  TwoHosts run(static_cast<long long>(kShiftMs * 1e6));
+  Probe probe(run.domain);
+  probe.listen<system::Event>("system/event", runtime::Qos::event);
+  run.wait();
+  const auto on_a = reported(run.a->err(), "b");
+  const auto on_b = reported(run.b->err(), "a");
+  ASSERT_TRUE(on_a.has_value()) << run.a->err();
+  ASSERT_TRUE(on_b.has_value()) << run.b->err();
+  // b's clock is ahead: from a, b's stamps are late by -3 ms; from b, a's are 3 ms behind.
+  EXPECT_NEAR(*on_a, -kShiftMs, 0.75) << run.a->err();
+  EXPECT_NEAR(*on_b, kShiftMs, 0.75) << run.b->err();
+  EXPECT_NE(run.a->err().find("its clock is ahead of ours"), std::string::npos) << run.a->err();
+  EXPECT_NE(run.b->err().find("its clock is behind ours"), std::string::npos) << run.b->err();
+  const auto event = probe.wait_for<system::Event>(
+      "system/event", runtime::Qos::event,
+      [](const system::Event& e) {
+        return e.node() == "launch@a" && e.severity() == common::Severity::SEVERITY_WARN &&
+               e.text().find("clock check: host 'b'") != std::string::npos;
+      },
+      5s);
+  EXPECT_TRUE(event.has_value()) << "no clock-check warning from launch@a on system/event";
+}
+
+TEST(ClockCheck, NoShiftNoWarning) {
+  TwoHosts run(0);
+  run.wait();
+  // The check ran and saw the two clocks together (same machine: same clock).
+  const std::regex within(R"(clock check: host '(a|b)' within 1\.0 ms of this host \(([-+]\d+\.\d\d) ms)");
+  for (const auto* share : {run.a.get(), run.b.get()}) {
+    std::smatch m;
+    const std::string out = share->out();
+    ASSERT_TRUE(std::regex_search(out, m, within)) << out;
+    EXPECT_LT(std::abs(std::stod(m[2])), 1.0) << out;
+  }
+  EXPECT_EQ(run.a->err().find("clock check"), std::string::npos) << run.a->err();
+  EXPECT_EQ(run.b->err().find("clock check"), std::string::npos) << run.b->err();
+}
+
+}  // namespace
+}  // namespace nsteer::testing
