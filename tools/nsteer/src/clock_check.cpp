@@ -41,10 +41,14 @@ class ClockCheck::Impl {
  public:
   Impl(const runtime::LaunchSpec& spec, const std::string& host, int domain, double threshold_ms)
       : host_(host), threshold_ms_(threshold_ms), estimator_(host), executor_(options(spec, host, domain)) {
+    for (const auto& h : spec.hosts) hosts_.insert(h.name);
     runtime::Context& ctx = executor_.make_context({"launch@" + host, "nsteer_launch", "", host});
     ctx_ = &ctx;
     ctx.subscribe<system::Heartbeat>("system/heartbeat", runtime::Qos::heartbeat,
                                      [this](const system::Heartbeat& hb, const runtime::SampleInfo& info) {
+                                       // Hosts of this launch file only (another deployment on
+                                       // the domain is not ours to judge).
+                                       if (!hosts_.contains(hb.host())) return;
                                        estimator_.add(hb.host(), hb.stamp(), info.receive_time);
                                      });
     ctx.every(runtime::kNanosPerSecond, [this] { evaluate(); });
@@ -78,6 +82,8 @@ class ClockCheck::Impl {
     for (const auto& e : estimator_.estimates(ctx_->now())) {
       const bool over = std::abs(e.offset_ms) > threshold_ms_;
       const bool warned = warned_.contains(e.host);
+      int& streak = over_streak_[e.host];
+      streak = over ? streak + 1 : 0;
       char text[512];
       if (first_.insert(e.host).second && !over) {
         // Once per host, on stdout only: the check runs and what it sees.
@@ -85,7 +91,7 @@ class ClockCheck::Impl {
                     e.host.c_str(), threshold_ms_, e.offset_ms, e.samples);
         std::fflush(stdout);
       }
-      if (over && !warned) {
+      if (streak >= ClockCheck::kPersist && !warned) {
         std::snprintf(text, sizeof text,
                       "clock check: host '%s' is %+.2f ms from this host '%s' (limit %.1f ms; min of receive time - "
                       "stamp over %d heartbeats in 10 s, minus this host's: %s). Measurement stamps from '%s' are not comparable with ours: check chrony "
@@ -109,7 +115,8 @@ class ClockCheck::Impl {
   std::string host_;
   double threshold_ms_;
   ClockOffsetEstimator estimator_;  // used on the executor thread only
-  std::set<std::string> warned_, first_;
+  std::set<std::string> hosts_, warned_, first_;
+  std::map<std::string, int> over_streak_;
   dds::DdsExecutor executor_;
   runtime::Context* ctx_ = nullptr;
   std::thread thread_;

@@ -28,7 +28,7 @@ namespace nsteer::cli {
 class ClockOffsetEstimator {
  public:
   static constexpr long long kWindowNs = 10'000'000'000;  // 10 s of heartbeats (20 per node)
-  static constexpr int kMinSamples = 4;                   // per host, in the window
+  static constexpr int kMinSamples = 8;                   // per host, in the window
 
   explicit ClockOffsetEstimator(std::string local_host) : local_(std::move(local_host)) {}
   void add(const std::string& host, long long stamp_ns, long long receive_ns);
@@ -49,10 +49,14 @@ class ClockOffsetEstimator {
 };
 
 // Runs the check on a participant of its own (the launch file's domain, QoS file, profile and
-// discovery server) until destroyed. Warns once per host when |estimate| exceeds threshold_ms,
-// and says so again (info) when it is back under half of it.
+// discovery server) until destroyed, over the heartbeats of the launch file's hosts. Warns once per host when |estimate| exceeds threshold_ms
+// at kPersist evaluations (1 s apart) in a row, and says so again (info) when it is back under
+// half of it. (A loaded machine delays every heartbeat of a start-up burst by milliseconds:
+// measured +5.4 ms from 6 heartbeats with the load average at 18 on 2 cores, between clocks that
+// are one; the sample minimum and persistence keep that out.)
 class ClockCheck {
  public:
+  static constexpr int kPersist = 3;
   ClockCheck(const runtime::LaunchSpec& spec, const std::string& host, int domain, double threshold_ms);
   ~ClockCheck();
   ClockCheck(const ClockCheck&) = delete;
