@@ -1,0 +1,12 @@
+# bench_dds: hop latency nsteer vs bare Fast DDS, shared memory and UDP between network
+# namespaces (bench_dds.cpp says how). bench_dds_echo is its far end.
+if(NOT NSTEER_BUILD_BENCH)
+  return()
+endif()
+add_executable(bench_dds_echo bench_dds_echo.cpp)
+target_link_libraries(bench_dds_echo PRIVATE nsteer::dds nsteer::msgs)
+_nsteer_common(bench_dds_echo)
+nsteer_add_bench(bench_dds SOURCES bench_dds.cpp ${CMAKE_SOURCE_DIR}/tests/distributed/three_hosts/netns_lab.cpp
+  DEPS nsteer::dds nsteer::msgs)
+target_compile_definitions(bench_dds PRIVATE NSTEER_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+add_dependencies(bench_dds bench_dds_echo)
