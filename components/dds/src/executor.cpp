@@ -253,7 +253,8 @@ class DdsExecutor::Impl {
 
   explicit Impl(ExecutorOptions options) : options_(std::move(options)) {
     if (const Nanos offset = clock_offset(); offset != 0) {
-      std::fprintf(stderr, "NSTEER_TEST_CLOCK_OFFSET_NS: this process's clock is shifted by %lld ns (test hook)\n",
+      std::fprintf(stderr,
+                   "NSTEER_TEST_CLOCK_OFFSET_NS: this process's clock is shifted by %lld ns (test hook)\n",
                    static_cast<long long>(offset));
     }
     namespace fs = std::filesystem;

@@ -142,10 +142,21 @@ class Pinger {
     const std::int64_t id = ++id_;
     const auto t0 = SteadyClock::now();
     switch (which) {
-      case 0: twist_.write(make_twist(id)); break;
-      case 1: image_msg_.stamp(id); image_.write(image_msg_); break;
-      case 2: twist_msg_.stamp(id); bare_twist_->write(&twist_msg_); break;
-      case 3: image_msg_.stamp(id); bare_image_->write(&image_msg_); break;
+      case 0:
+        twist_.write(make_twist(id));
+        break;
+      case 1:
+        image_msg_.stamp(id);
+        image_.write(image_msg_);
+        break;
+      case 2:
+        twist_msg_.stamp(id);
+        bare_twist_->write(&twist_msg_);
+        break;
+      case 3:
+        image_msg_.stamp(id);
+        bare_image_->write(&image_msg_);
+        break;
     }
     if (!box_[which].wait(id, std::chrono::milliseconds(1000))) return std::nullopt;
     return SteadyClock::now() - t0;
@@ -193,7 +204,9 @@ void hop(benchmark::State& state, Pinger* pinger, int which) {
   }
   if (hops_us.empty()) return;
   std::sort(hops_us.begin(), hops_us.end());
-  auto pct = [&](double p) { return hops_us[static_cast<std::size_t>(p * static_cast<double>(hops_us.size() - 1))]; };
+  auto pct = [&](double p) {
+    return hops_us[static_cast<std::size_t>(p * static_cast<double>(hops_us.size() - 1))];
+  };
   state.counters["p50_us"] = pct(0.50);
   state.counters["p99_us"] = pct(0.99);
 }
@@ -230,8 +243,10 @@ bool run_phase(const std::string& name, int domain, const std::string& qos_file,
     const char* label;
     int which;
     int iterations;
-  } cases[] = {{"nsteer/robot_twist", 0, 3000}, {"bare/robot_twist", 2, 3000},
-               {"nsteer/us_image_64k", 1, 1000}, {"bare/us_image_64k", 3, 1000}};
+  } cases[] = {{"nsteer/robot_twist", 0, 3000},
+               {"bare/robot_twist", 2, 3000},
+               {"nsteer/us_image_64k", 1, 1000},
+               {"bare/us_image_64k", 3, 1000}};
   for (const auto& c : cases) {
     benchmark::RegisterBenchmark((name + "/" + c.label).c_str(), hop, &pinger, c.which)
         ->UseManualTime()
@@ -251,8 +266,8 @@ int run(int argc, char** argv) {
   const std::string qos_file = q != nullptr ? q : std::string(NSTEER_SOURCE_DIR) + "/deploy/qos/nsteer.xml";
   const std::string self = fs::read_symlink("/proc/self/exe").string();
   const std::string echo = (fs::path(self).parent_path() / "bench_dds_echo").string();
-  const std::vector<std::string> echo_args{echo, "--domain", std::to_string(domain), "--qos-file", qos_file,
-                                           "--profile"};
+  const std::vector<std::string> echo_args{echo,         "--domain", std::to_string(domain),
+                                           "--qos-file", qos_file,   "--profile"};
   const char* phase = std::getenv("BENCH_DDS_PHASE");
   if (phase != nullptr && std::string(phase) == "udp") {
     // The second process, started below inside namespace a: its participants never see the

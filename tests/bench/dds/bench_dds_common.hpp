@@ -32,8 +32,12 @@ namespace fdds = eprosima::fastdds::dds;
 
 constexpr std::size_t kImageBytes = 64 * 1024;  // a 256 x 256 MONO8 frame
 
-inline std::string ping_topic(const std::string& path, const std::string& msg) { return "bench/" + path + "/" + msg + "_ping"; }
-inline std::string pong_topic(const std::string& path, const std::string& msg) { return "bench/" + path + "/" + msg + "_pong"; }
+inline std::string ping_topic(const std::string& path, const std::string& msg) {
+  return "bench/" + path + "/" + msg + "_ping";
+}
+inline std::string pong_topic(const std::string& path, const std::string& msg) {
+  return "bench/" + path + "/" + msg + "_pong";
+}
 
 inline control::RobotTwist make_twist(std::int64_t id) {
   control::RobotTwist t;
@@ -65,7 +69,8 @@ class BareParticipant {
     if (f->load_XML_profiles_file(qos_file) != eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK)
       throw std::runtime_error(qos_file + ": cannot load");
     fdds::DomainParticipantQos q;
-    if (f->get_participant_qos_from_profile(profile, q) != eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK)
+    if (f->get_participant_qos_from_profile(profile, q) !=
+        eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK)
       throw std::runtime_error(qos_file + ": no participant profile " + profile);
     q.name("bench_dds bare");
     participant_ = f->create_participant(static_cast<fdds::DomainId_t>(domain), q);

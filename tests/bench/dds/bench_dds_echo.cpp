@@ -21,7 +21,8 @@ template <class T>
 class BareEcho final : public fdds::DataReaderListener {
  public:
   BareEcho(BareParticipant& p, const std::string& msg, const char* type, const char* qos)
-      : writer_(p.writer(pong_topic("bare", msg), type, qos)), reader_(p.reader(ping_topic("bare", msg), type, qos, this)) {}
+      : writer_(p.writer(pong_topic("bare", msg), type, qos)),
+        reader_(p.reader(ping_topic("bare", msg), type, qos, this)) {}
   void on_data_available(fdds::DataReader* r) override {
     fdds::SampleInfo info;
     while (r->take_next_sample(&sample_, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
@@ -40,9 +41,12 @@ int run(int argc, char** argv) {
   std::string qos_file, profile;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string k = argv[i];
-    if (k == "--domain") domain = std::atoi(argv[i + 1]);
-    else if (k == "--qos-file") qos_file = argv[i + 1];
-    else if (k == "--profile") profile = argv[i + 1];
+    if (k == "--domain")
+      domain = std::atoi(argv[i + 1]);
+    else if (k == "--qos-file")
+      qos_file = argv[i + 1];
+    else if (k == "--profile")
+      profile = argv[i + 1];
     else {
       std::fprintf(stderr, "bench_dds_echo: unknown option %s\n", argv[i]);
       return 2;

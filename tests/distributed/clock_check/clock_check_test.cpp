@@ -38,7 +38,8 @@ struct TwoHosts {
       ProcessOptions o;
       if (offset != 0) o.env = {"NSTEER_TEST_CLOCK_OFFSET_NS=" + std::to_string(offset)};
       return std::make_unique<ChildProcess>(
-          bin_path("nsteer"), std::vector<std::string>{"launch", file.path(), "--host", host, "--duration", "10"}, o);
+          bin_path("nsteer"),
+          std::vector<std::string>{"launch", file.path(), "--host", host, "--duration", "10"}, o);
     };
     a = launch(a_name, 0);
     b = launch(b_name, b_offset_ns);

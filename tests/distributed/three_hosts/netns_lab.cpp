@@ -13,11 +13,11 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstdlib>
-#include <string>
 #include <filesystem>
 #include <regex>
 #include <sstream>
 #include <stdexcept>
+#include <string>
 #include <thread>
 
 namespace nsteer::testing {
@@ -98,14 +98,15 @@ void remove_stale() {
 // back to local sockets, so also inside the host) or receives.
 void block_multicast(const std::string& ns) {
   if (::access(kNft, X_OK) != 0) {
-    throw std::runtime_error(std::string(kNft) + " not found: the no-multicast lab needs nftables (deploy/install-deps.sh)");
+    throw std::runtime_error(std::string(kNft) +
+                             " not found: the no-multicast lab needs nftables (deploy/install-deps.sh)");
   }
   for (const char* hook : {"output", "input"}) {
     must({"netns", "exec", ns, kNft, "add", "table", "ip", kNoMulticastTable});
-    must({"netns", "exec", ns, kNft, "add", "chain", "ip", kNoMulticastTable, hook, "{", "type", "filter", "hook",
-          hook, "priority", "0", ";", "}"});
-    must({"netns", "exec", ns, kNft, "add", "rule", "ip", kNoMulticastTable, hook, "ip", "daddr", "224.0.0.0/4",
-          "counter", "drop"});
+    must({"netns", "exec", ns, kNft, "add", "chain", "ip", kNoMulticastTable, hook, "{", "type", "filter",
+          "hook", hook, "priority", "0", ";", "}"});
+    must({"netns", "exec", ns, kNft, "add", "rule", "ip", kNoMulticastTable, hook, "ip", "daddr",
+          "224.0.0.0/4", "counter", "drop"});
   }
 }
 
@@ -132,7 +133,8 @@ int socket_in(const std::string& ns) {
 
 in_addr to_addr(const std::string& text) {
   in_addr a{};
-  if (::inet_pton(AF_INET, text.c_str(), &a) != 1) throw std::invalid_argument("NetnsLab: bad address " + text);
+  if (::inet_pton(AF_INET, text.c_str(), &a) != 1)
+    throw std::invalid_argument("NetnsLab: bad address " + text);
   return a;
 }
 
@@ -251,7 +253,8 @@ long NetnsLab::dropped_multicast(const std::string& name) const {
   if (ip({"netns", "exec", ns(name), kNft, "list", "table", "ip", kNoMulticastTable}, &out) != 0) return 0;
   long total = 0;
   const std::regex counter(R"(counter packets (\d+))");
-  for (std::sregex_iterator it(out.begin(), out.end(), counter), end; it != end; ++it) total += std::stol((*it)[1]);
+  for (std::sregex_iterator it(out.begin(), out.end(), counter), end; it != end; ++it)
+    total += std::stol((*it)[1]);
   return total;
 }
 

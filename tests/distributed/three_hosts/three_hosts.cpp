@@ -82,12 +82,14 @@ void run_three_host_insertion(Discovery discovery) {
   // host (the probe works); multicast reaches it only in the multicast variant. Without
   // multicast it does not even reach a socket on the same host: simple discovery cannot work
   // anywhere, so a completed insertion proves discovery went through the server.
-  ASSERT_TRUE(lab->datagram_reaches("rpi", "cell_pc", false)) << "unicast between the namespaces does not work";
+  ASSERT_TRUE(lab->datagram_reaches("rpi", "cell_pc", false))
+      << "unicast between the namespaces does not work";
   if (ds) {
     ASSERT_FALSE(lab->datagram_reaches("rpi", "cell_pc", true)) << "multicast crosses the no-multicast lab";
     ASSERT_FALSE(lab->datagram_reaches("cell_pc", "cell_pc", true)) << "multicast loops back inside a host";
   } else {
-    ASSERT_TRUE(lab->datagram_reaches("rpi", "cell_pc", true)) << "multicast does not cross the multicast lab";
+    ASSERT_TRUE(lab->datagram_reaches("rpi", "cell_pc", true))
+        << "multicast does not cross the multicast lab";
   }
 
   const std::string nsteer = bin_path("nsteer");

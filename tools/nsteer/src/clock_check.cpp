@@ -87,25 +87,30 @@ class ClockCheck::Impl {
       char text[512];
       if (first_.insert(e.host).second && !over) {
         // Once per host, on stdout only: the check runs and what it sees.
-        std::printf("nsteer launch: clock check: host '%s' within %.1f ms of this host (%+.2f ms over %d heartbeats)\n",
-                    e.host.c_str(), threshold_ms_, e.offset_ms, e.samples);
+        std::printf(
+            "nsteer launch: clock check: host '%s' within %.1f ms of this host (%+.2f ms over %d "
+            "heartbeats)\n",
+            e.host.c_str(), threshold_ms_, e.offset_ms, e.samples);
         std::fflush(stdout);
       }
       if (streak >= ClockCheck::kPersist && !warned) {
-        std::snprintf(text, sizeof text,
-                      "clock check: host '%s' is %+.2f ms from this host '%s' (limit %.1f ms; min of receive time - "
-                      "stamp over %d heartbeats in 10 s, minus this host's: %s). Measurement stamps from '%s' are not comparable with ours: check chrony "
-                      "(deploy/README.md)",
-                      e.host.c_str(), e.offset_ms, host_.c_str(), threshold_ms_, e.samples,
-                      e.offset_ms < 0 ? "its clock is ahead of ours"
-                                      : "its clock is behind ours, or its minimum latency to us is that much higher "
-                                        "than on this host",
-                      e.host.c_str());
+        std::snprintf(
+            text, sizeof text,
+            "clock check: host '%s' is %+.2f ms from this host '%s' (limit %.1f ms; min of receive time - "
+            "stamp over %d heartbeats in 10 s, minus this host's: %s). Measurement stamps from '%s' are not "
+            "comparable with ours: check chrony "
+            "(deploy/README.md)",
+            e.host.c_str(), e.offset_ms, host_.c_str(), threshold_ms_, e.samples,
+            e.offset_ms < 0 ? "its clock is ahead of ours"
+                            : "its clock is behind ours, or its minimum latency to us is that much higher "
+                              "than on this host",
+            e.host.c_str());
         ctx_->event(runtime::Severity::warn, text);
         warned_.insert(e.host);
       } else if (warned && std::abs(e.offset_ms) < threshold_ms_ / 2) {
-        std::snprintf(text, sizeof text, "clock check: host '%s' is back within %.1f ms of this host (%+.2f ms)",
-                      e.host.c_str(), threshold_ms_ / 2, e.offset_ms);
+        std::snprintf(text, sizeof text,
+                      "clock check: host '%s' is back within %.1f ms of this host (%+.2f ms)", e.host.c_str(),
+                      threshold_ms_ / 2, e.offset_ms);
         ctx_->event(runtime::Severity::info, text);
         warned_.erase(e.host);
       }
@@ -122,7 +127,8 @@ class ClockCheck::Impl {
   std::thread thread_;
 };
 
-ClockCheck::ClockCheck(const runtime::LaunchSpec& spec, const std::string& host, int domain, double threshold_ms)
+ClockCheck::ClockCheck(const runtime::LaunchSpec& spec, const std::string& host, int domain,
+                       double threshold_ms)
     : impl_(std::make_unique<Impl>(spec, host, domain, threshold_ms)) {}
 
 ClockCheck::~ClockCheck() = default;

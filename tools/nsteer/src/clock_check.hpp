@@ -49,9 +49,9 @@ class ClockOffsetEstimator {
 };
 
 // Runs the check on a participant of its own (the launch file's domain, QoS file, profile and
-// discovery server) until destroyed, over the heartbeats of the launch file's hosts. Warns once per host when |estimate| exceeds threshold_ms
-// at kPersist evaluations (1 s apart) in a row, and says so again (info) when it is back under
-// half of it. (A loaded machine delays every heartbeat of a start-up burst by milliseconds:
+// discovery server) until destroyed, over the heartbeats of the launch file's hosts. Warns once per host when
+// |estimate| exceeds threshold_ms at kPersist evaluations (1 s apart) in a row, and says so again (info) when
+// it is back under half of it. (A loaded machine delays every heartbeat of a start-up burst by milliseconds:
 // measured +5.4 ms from 6 heartbeats with the load average at 18 on 2 cores, between clocks that
 // are one; the sample minimum and persistence keep that out.)
 class ClockCheck {
