@@ -122,6 +122,16 @@ void EmTrackerNode::tick() {
   SensorReading r = backend_->read(ctx_.now());
   for (auto& e : r.events) ctx_.event(e.severity, std::move(e.text));
   if (!r.fresh) return;
+  TipInF0 tip{};
+  if (r.valid) {
+    tip = tip_in_f0(params_.X_0_tracker, r.p_tracker_sensor, r.q_tracker_sensor, params_.tip_offset);
+    // A garbled reading (or sim/truth) must never reach the estimator and the controller.
+    if (!tip.p_0_tip.allFinite() || !tip.z_0_tip.allFinite() || !std::isfinite(r.rms_error) ||
+        !(tip.p_0_tip.norm() <= 10.0)) {
+      r.valid = false;
+      r.reason = "sensor pose not finite or farther than 10 m";
+    }
+  }
   if (r.valid != last_valid_ || r.reason != last_reason_) {
     if (r.valid) {
       ctx_.set_state(runtime::NodeState::ok);
@@ -139,7 +149,6 @@ void EmTrackerNode::tick() {
   msg.reason(r.reason);
   msg.roll_nid(0.0);
   if (r.valid) {
-    const TipInF0 tip = tip_in_f0(params_.X_0_tracker, r.p_tracker_sensor, r.q_tracker_sensor, params_.tip_offset);
     msg.p_0_tip(msgs::to_msg(tip.p_0_tip));
     msg.z_0_tip(msgs::to_msg(tip.z_0_tip));
     msg.rms_error(r.rms_error);

@@ -133,6 +133,12 @@ void FtSensorNode::tick() {
   if (!started_) return;
   FtReading r = backend_->read(ctx_.now());
   report(r.events);
+  // A garbled reading (or sim/truth) never reaches the bias, the compensation or the topic.
+  if (r.fresh && r.valid && !(r.force.allFinite() && r.torque.allFinite())) {
+    r.valid = false;
+    r.reason = "reading not finite";
+    ctx_.event(runtime::Severity::warn, "wrench reading not finite: published as invalid");
+  }
   if (r.valid != last_valid_ || (!r.valid && !r.reason.empty())) {
     if (r.valid) {
       ctx_.set_state(runtime::NodeState::ok);
@@ -151,6 +157,11 @@ void FtSensorNode::tick() {
   std::string reason = r.reason;
   sensing::ForceTorque w{r.force, r.torque};
   if (valid && params_.compensate) valid = compensate(r, w, reason);
+  if (valid && !(w.force.allFinite() && w.torque.allFinite())) {
+    valid = false;
+    reason = "compensated wrench not finite";
+    ctx_.event(runtime::Severity::warn, "compensated wrench not finite: published as invalid");
+  }
   msg.valid(valid);
   msg.reason(reason);
   if (valid) {

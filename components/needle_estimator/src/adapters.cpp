@@ -1,12 +1,32 @@
 #include <nsteer/needle_estimator/adapters.hpp>
 
+#include <cmath>
+
 #include <nsteer/msgs/eigen.hpp>
 
 namespace nsteer::needle_estimator {
 
 std::optional<Eigen::Isometry3d> nid_pose_from(const actuation::RobotState& state) {
   if (!msgs::is_finite(state.X_0_tcp())) return std::nullopt;
-  return msgs::to_eigen(state.X_0_tcp());
+  const Eigen::Isometry3d X = msgs::to_eigen(state.X_0_tcp());
+  if (!(X.translation().norm() <= kMaxPlausibleDistance)) return std::nullopt;
+  return X;
+}
+
+bool is_finite(const nsteer::estimation::NeedleEstimate& m) {
+  const auto all = [](const auto& values) {
+    for (double v : values)
+      if (!std::isfinite(v)) return false;
+    return true;
+  };
+  if (!all(m.tissue_offset()) || !all(m.tissue_covariance()) || !all(m.innovation()) || !std::isfinite(m.depth()))
+    return false;
+  for (const auto* v : {&m.p_0_insertion(), &m.p_0_tip(), &m.z_0_tip(), &m.force_base(), &m.torque_base(),
+                        &m.f_lat_insertion()})
+    if (!msgs::is_finite(*v)) return false;
+  for (const auto& v : m.shape_0())
+    if (!msgs::is_finite(v)) return false;
+  return true;
 }
 
 estimation::NeedleMeasurement measurement_from(const sensing::TipPose& tip, const sensing::Wrench& wrench,

@@ -79,22 +79,25 @@ NeedleEstimatorNode::NeedleEstimatorNode(runtime::Context& ctx, const Params& pa
   ctx.subscribe<sensing::TipPose>(kTipPoseTopic, runtime::Qos::sensor,
                                   [this](const sensing::TipPose& m) { on_tip(m); });
   ctx.subscribe<sensing::Wrench>(kWrenchTopic, runtime::Qos::sensor, [this](const sensing::Wrench& w) {
-    if (!w.valid() || !msgs::is_finite(w.force()) || !msgs::is_finite(w.torque())) return;
+    if (!w.valid()) return;  // the sensor says so; the tip sample that needs it reports the gap
+    if (!msgs::is_finite(w.force()) || !msgs::is_finite(w.torque())) return reject_input("sensing/wrench not finite");
     if (w.frame() != "needle_base") return;  // raw sensor frame: not compensated, never fused
     wrench_ = w;
   });
   ctx.subscribe<actuation::RobotState>(kRobotStateTopic, runtime::Qos::state,
                                        [this](const actuation::RobotState& s) {
-                                         if (s.mode() == actuation::ROBOT_DISCONNECTED || !nid_pose_from(s))
-                                           return;
+                                         if (s.mode() == actuation::ROBOT_DISCONNECTED) return;
+                                         if (!nid_pose_from(s))
+                                           return reject_input(
+                                               "actuation/robot_state X_0_tcp not finite, not a unit "
+                                               "quaternion or farther than 10 m");
                                          robot_ = s;
                                        });
   ctx.subscribe<actuation::NidState>(
       kNidStateTopic, runtime::Qos::state, [this](const actuation::NidState& s) {
-        if (s.mode() == actuation::NID_DISCONNECTED || !std::isfinite(s.needle_length_outside()) ||
-            !std::isfinite(s.roll())) {
-          return;
-        }
+        if (s.mode() == actuation::NID_DISCONNECTED) return;
+        if (!std::isfinite(s.needle_length_outside()) || !std::isfinite(s.roll()))
+          return reject_input("actuation/nid_state not finite");
         nid_ = s;
       });
   ctx.set_state(runtime::NodeState::starting, "waiting for robot, NID, wrench and tip samples");
@@ -151,6 +154,14 @@ void NeedleEstimatorNode::on_tip(const sensing::TipPose& tip) {
   publish(stamp, true, {});
 }
 
+void NeedleEstimatorNode::reject_input(std::string reason) {
+  ++node_rejected_;
+  if (reason != last_reason_) {
+    ctx_.event(runtime::Severity::warn, "input rejected: " + reason);
+    last_reason_ = std::move(reason);
+  }
+}
+
 void NeedleEstimatorNode::reject(Nanos stamp, std::string reason) {
   ++node_rejected_;
   if (reason != last_reason_) {
@@ -164,7 +175,21 @@ void NeedleEstimatorNode::reject(Nanos stamp, std::string reason) {
 void NeedleEstimatorNode::publish(Nanos stamp, bool valid, std::string reason) {
   if (valid) {
     estimator_.model().shape(shape_);
-    fill_estimate(estimator_, shape_, msg_);
+    nsteer::estimation::NeedleEstimate filled = msg_;
+    fill_estimate(estimator_, shape_, filled);
+    if (is_finite(filled)) {
+      msg_ = std::move(filled);
+    } else {
+      // Never publish a non-finite estimate: the last finite one, marked invalid.
+      ++node_rejected_;
+      valid = false;
+      reason = "estimate not finite";
+      if (reason != last_reason_) {
+        ctx_.event(runtime::Severity::error, "estimation/needle: estimate not finite, published as invalid");
+        ctx_.set_state(runtime::NodeState::degraded, reason);
+        last_reason_ = reason;
+      }
+    }
   }
   msg_.stamp(stamp);
   msg_.valid(valid);

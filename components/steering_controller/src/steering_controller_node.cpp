@@ -207,7 +207,9 @@ SteeringControllerNode::SteeringControllerNode(runtime::Context& ctx, const Para
       });
   ctx.subscribe<nsteer::actuation::RobotState>(
       "actuation/robot_state", runtime::Qos::state, [this](const nsteer::actuation::RobotState& m) {
-        robot_.invalid = msgs::is_finite(m.X_0_tcp()) ? "" : "actuation/robot_state: non-finite or non-unit X_0_tcp";
+        // Finite but absurd (1e300 m) poses poison the needle model as surely as NaN does.
+        const bool ok = msgs::is_finite(m.X_0_tcp()) && msgs::to_eigen(m.X_0_tcp().p()).norm() <= 10.0;
+        robot_.invalid = ok ? "" : "actuation/robot_state: X_0_tcp non-finite, non-unit or farther than 10 m";
         robot_.msg = m;
       });
   ctx.subscribe<nsteer::actuation::NidState>("actuation/nid_state", runtime::Qos::state,

@@ -33,6 +33,16 @@ std::string decode(const imaging::UsImage& msg, double slice_x, DecodedImage& ou
   g.origin_v = msg.origin_v();
   g.slice_x = slice_x;
   if (const auto problem = g.check(); !problem.empty()) return problem;
+  // Finite and positive is not enough: a spacing of 1e-300 m makes the ray sample count overflow.
+  constexpr double kMinSpacing = 1e-7, kMaxSpacing = 0.1, kMaxOrigin = 10.0;  // m
+  for (const double s : {g.spacing_u, g.spacing_v})
+    if (s < kMinSpacing || s > kMaxSpacing) {
+      std::ostringstream m;
+      m << "pixel spacing " << s << " m is outside [" << kMinSpacing << ", " << kMaxSpacing << "] m";
+      return m.str();
+    }
+  if (std::abs(g.origin_u) > kMaxOrigin || std::abs(g.origin_v) > kMaxOrigin)
+    return "image origin farther than 10 m from the probe";
   if (!msgs::is_finite(msg.X_0_probe())) return "X_0_probe is not a finite pose with a unit quaternion";
   out.geometry = g;
   out.X_0_probe = msgs::to_eigen(msg.X_0_probe());

@@ -14,3 +14,10 @@ nsteer_add_test(bad_config_test SOURCES bad_config_test.cpp
        yaml-cpp
   LABELS safety)
 target_compile_definitions(bad_config_test PRIVATE NSTEER_SOURCE_DIR_DEFAULT="${CMAKE_SOURCE_DIR}")
+
+# Randomised bad input into every node (NaN, Inf, huge values, bad stamps, wrong sizes); also
+# built under AddressSanitizer + UndefinedBehaviorSanitizer by `make sanitize-test`.
+nsteer_add_test(bad_input_test SOURCES bad_input_test.cpp
+  DEPS "$<LINK_LIBRARY:WHOLE_ARCHIVE,nsteer_console_node,nsteer_em_tracker_node,nsteer_ft_sensor_node,nsteer_health_monitor_node,nsteer_insertion_runner_node,nsteer_needle_estimator_node,nsteer_nid_driver_node,nsteer_phantom_motion_node,nsteer_recorder_node,nsteer_robot_driver_node,nsteer_sim_world_node,nsteer_steering_controller_node,nsteer_target_tracker_node,nsteer_us_imager_node>"
+       nsteer::msgs yaml-cpp
+  LABELS safety TIMEOUT 300)

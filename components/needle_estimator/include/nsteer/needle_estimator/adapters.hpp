@@ -14,8 +14,15 @@
 
 namespace nsteer::needle_estimator {
 
-// X_0_tcp of the UR3 (TCP = NID tip frame); nullopt when not finite or not a unit quaternion.
+// Farther than this from F0 (m), a pose or position is not a measurement of this cell.
+inline constexpr double kMaxPlausibleDistance = 10.0;
+
+// X_0_tcp of the UR3 (TCP = NID tip frame); nullopt when not finite, not a unit quaternion or
+// farther than kMaxPlausibleDistance from F0.
 std::optional<Eigen::Isometry3d> nid_pose_from(const actuation::RobotState& state);
+
+// Every double of the estimate is finite.
+bool is_finite(const nsteer::estimation::NeedleEstimate& msg);
 
 // The estimator's measurement: the wrench (needle base frame, multiplied by wrench_sign so that
 // it is the force the base applies to the needle) and the EM tip pose (F0).

@@ -61,6 +61,8 @@ class NeedleEstimatorNode : public runtime::Node {
   void on_tip(const sensing::TipPose& tip);
   void publish(runtime::Nanos stamp, bool valid, std::string reason);
   void reject(runtime::Nanos stamp, std::string reason);
+  // A robot, NID or wrench sample refused on arrival: counted in `rejected`, reported once per reason.
+  void reject_input(std::string reason);
 
   runtime::Context& ctx_;
   Params params_;
