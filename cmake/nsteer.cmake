@@ -8,7 +8,9 @@ set(NSTEER_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wold-s
 function(_nsteer_common target)
   target_compile_options(${target} PRIVATE ${NSTEER_WARNINGS})
   if(NSTEER_SANITIZE)
-    target_compile_options(${target} PRIVATE -fsanitize=address,undefined -fno-omit-frame-pointer)
+    # No recovery: the first undefined behaviour ends the test with a failure, not a log line.
+    target_compile_options(${target} PRIVATE -fsanitize=address,undefined -fno-sanitize-recover=all
+                                             -fno-omit-frame-pointer)
     target_link_options(${target} PRIVATE -fsanitize=address,undefined)
   endif()
 endfunction()
