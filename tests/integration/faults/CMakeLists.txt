@@ -21,3 +21,20 @@ nsteer_add_test(bad_input_test SOURCES bad_input_test.cpp
   DEPS "$<LINK_LIBRARY:WHOLE_ARCHIVE,nsteer_console_node,nsteer_em_tracker_node,nsteer_ft_sensor_node,nsteer_health_monitor_node,nsteer_insertion_runner_node,nsteer_needle_estimator_node,nsteer_nid_driver_node,nsteer_phantom_motion_node,nsteer_recorder_node,nsteer_robot_driver_node,nsteer_sim_world_node,nsteer_steering_controller_node,nsteer_target_tracker_node,nsteer_us_imager_node>"
        nsteer::msgs yaml-cpp
   LABELS safety TIMEOUT 300)
+
+# Faults over DDS processes (dds_fault_harness.hpp): one ctest test per case, each < 40 s.
+add_executable(dds_faults_test dds_faults_test.cpp)
+target_link_libraries(dds_faults_test PRIVATE nsteer::test_support nsteer::msgs yaml-cpp nsteer_test_main)
+_nsteer_common(dds_faults_test)
+add_dependencies(dds_faults_test nsteer)
+foreach(c sim_world phantom_motion robot_driver nid_driver em_tracker ft_sensor us_imager target_tracker
+          needle_estimator steering_controller insertion_runner)
+  add_dependencies(dds_faults_test nsteer_${c})
+endforeach()
+foreach(case SteeringControllerStoppedDriversStopByThemselves TargetTrackerKilledHoldsThenRetracts
+             NeedleEstimatorKilledStops NidDriverStoppedStops)
+  add_test(NAME dds_fault_${case} COMMAND dds_faults_test --gtest_filter=DdsFaults.${case})
+  set_tests_properties(dds_fault_${case} PROPERTIES LABELS "integration;safety" TIMEOUT 90 RUN_SERIAL ON
+                       SKIP_RETURN_CODE 77
+                       ENVIRONMENT "NSTEER_BIN_DIR=${CMAKE_BINARY_DIR}/bin;NSTEER_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
+endforeach()
