@@ -38,3 +38,10 @@ foreach(case SteeringControllerStoppedDriversStopByThemselves TargetTrackerKille
                        SKIP_RETURN_CODE 77
                        ENVIRONMENT "NSTEER_BIN_DIR=${CMAKE_BINARY_DIR}/bin;NSTEER_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
 endforeach()
+
+# Soak in virtual time: bin/nsteer_soak (a tool, not run by ctest; usage in soak.cpp).
+nsteer_add_executable(nsteer_soak
+  SOURCES soak.cpp ${_cli}/src/closed_loop.cpp ${_cli}/src/experiment.cpp ${_cli}/src/command.cpp
+  DEPS "$<LINK_LIBRARY:WHOLE_ARCHIVE,nsteer_sim_world_node,nsteer_phantom_motion_node,nsteer_robot_driver_node,nsteer_nid_driver_node,nsteer_em_tracker_node,nsteer_ft_sensor_node,nsteer_us_imager_node,nsteer_target_tracker_node,nsteer_needle_estimator_node,nsteer_steering_controller_node,nsteer_insertion_runner_node>"
+       nsteer::msgs nsteer::sim)
+target_include_directories(nsteer_soak PRIVATE ${_cli}/include ${_cli}/src)
