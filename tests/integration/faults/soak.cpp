@@ -6,6 +6,7 @@
 //   build/bin/nsteer_soak [--insertions N] [--warmup W]      (defaults 200, 20)
 #include "closed_loop.hpp"
 
+#include <malloc.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -22,6 +23,9 @@ double rss_mb() {
   statm >> pages_total >> pages_resident;
   return static_cast<double>(pages_resident) * static_cast<double>(sysconf(_SC_PAGESIZE)) / (1024.0 * 1024.0);
 }
+
+// Bytes handed out by malloc and not yet freed (the heap in use, without the allocator's slack).
+double heap_mb() { return static_cast<double>(mallinfo2().uordblks) / (1024.0 * 1024.0); }
 
 int usage(const char* why) {
   std::fprintf(stderr, "nsteer_soak: %s\nusage: nsteer_soak [--insertions N] [--warmup W]\n", why);
@@ -44,16 +48,20 @@ int main(int argc, char** argv) {
     }
   }
   if (warmup >= n) return usage("--warmup must be below --insertions");
-  nsteer::cli::ClosedLoopConfig c;
-  c.phantom = "gelatin";
-  c.target_mm = Eigen::Vector3d(1.0, -1.0, 25.0);
-  c.period_s = 10.0;
-  c.amplitude_mm = Eigen::Vector3d(15.0, 0.0, 7.0);
-  c.v_tip = 4e-3;
-  c.controller_params["align_timeout_s"] = 0.5;
   double rss_warm = 0.0, rss_max = 0.0, simulated = 0.0, wall = 0.0;
   int reached = 0;
   for (int k = 1; k <= n; ++k) {
+    // A fresh config per insertion: yaml-cpp keeps the memory of every node merged into a tree
+    // alive as long as any node of it lives, so one long-lived controller_params would grow by
+    // each run's parameter tree (~46 kB per insertion measured) and hide a real leak.
+    nsteer::cli::ClosedLoopConfig c;
+    c.phantom = "gelatin";
+    c.target_mm = Eigen::Vector3d(1.0, -1.0, 25.0);
+    c.period_s = 10.0;
+    c.amplitude_mm = Eigen::Vector3d(15.0, 0.0, 7.0);
+    c.v_tip = 4e-3;
+    c.controller_params = YAML::Node(YAML::NodeType::Map);
+    c.controller_params["align_timeout_s"] = 0.5;
     c.seed = static_cast<std::uint64_t>(k);
     const nsteer::cli::ClosedLoopResult r = nsteer::cli::run_closed_loop(c);
     reached += r.reached ? 1 : 0;
@@ -63,8 +71,8 @@ int main(int argc, char** argv) {
     rss_max = std::max(rss_max, rss);
     if (k == warmup) rss_warm = rss;
     if (k == 1 || k % 20 == 0 || k == warmup)
-      std::printf("insertion %3d: %s, error %.2f mm, RSS %.1f MB\n", k, r.reached ? "reached" : r.reason.c_str(),
-                  r.error_mm, rss);
+      std::printf("insertion %3d: %s, error %.2f mm, RSS %.1f MB, heap in use %.2f MB\n", k,
+                  r.reached ? "reached" : r.reason.c_str(), r.error_mm, rss, heap_mb());
     std::fflush(stdout);
   }
   const double rss_end = rss_mb();
