@@ -8,6 +8,11 @@
 
 namespace nsteer::nid_driver {
 
+namespace {
+// Longest validity a command may carry (steering_controller's command_validity_s is ≤ 1 s).
+constexpr runtime::Nanos kMaxValidity = 1'000'000'000;
+}  // namespace
+
 using runtime::Range;
 
 NidDriverNode::Params NidDriverNode::Params::load(runtime::ParamReader& r, std::string_view backend) {
@@ -125,6 +130,11 @@ void NidDriverNode::on_nid_command(const nsteer::control::NidCommand& c) {
     why = "roll velocity " + std::to_string(c.roll_velocity()) + " rad/s above max_roll_speed_radps";
   } else if (c.valid_for_ns() <= 0) {
     why = "valid_for_ns " + std::to_string(c.valid_for_ns()) + " is not positive";
+  } else if (c.valid_for_ns() > kMaxValidity) {
+    why = "valid_for_ns " + std::to_string(c.valid_for_ns()) + " is above 1 s";
+  } else if (c.stamp() > ctx_.now() + c.valid_for_ns()) {
+    // Its expiry would lie beyond what a fresh command can promise: the watchdog defeated.
+    why = "command stamped " + std::to_string(c.stamp() - ctx_.now()) + " ns in the future";
   } else if (c.stamp() + c.valid_for_ns() <= ctx_.now()) {
     why = "command already expired on arrival";
   }

@@ -10,6 +10,11 @@
 
 namespace nsteer::robot_driver {
 
+namespace {
+// Longest validity a command may carry (steering_controller's command_validity_s is ≤ 1 s).
+constexpr runtime::Nanos kMaxValidity = 1'000'000'000;
+}  // namespace
+
 using runtime::Range;
 
 RobotDriverNode::Params RobotDriverNode::Params::load(runtime::ParamReader& r, std::string_view backend) {
@@ -126,6 +131,11 @@ void RobotDriverNode::on_twist(const nsteer::control::RobotTwist& t) {
     why = "angular speed " + std::to_string(w.norm()) + " rad/s above max_angular_speed_radps";
   } else if (t.valid_for_ns() <= 0) {
     why = "valid_for_ns " + std::to_string(t.valid_for_ns()) + " is not positive";
+  } else if (t.valid_for_ns() > kMaxValidity) {
+    why = "valid_for_ns " + std::to_string(t.valid_for_ns()) + " is above 1 s";
+  } else if (t.stamp() > now + t.valid_for_ns()) {
+    // Its expiry would lie beyond what a fresh command can promise: the watchdog defeated.
+    why = "twist stamped " + std::to_string(t.stamp() - now) + " ns in the future";
   } else if (t.stamp() + t.valid_for_ns() <= now) {
     why = "twist already expired on arrival (stamp " + std::to_string(t.stamp()) + ")";
   }
