@@ -1,7 +1,9 @@
 #include <nsteer/needle_estimator/needle_estimator_node.hpp>
 
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
+#include <limits>
 #include <stdexcept>
 
 #include <nsteer/msgs/eigen.hpp>
@@ -19,7 +21,13 @@ std::string ms_text(Nanos ns) {
   return buf;
 }
 
-Nanos abs_diff(Nanos a, Nanos b) { return a > b ? a - b : b - a; }
+// |a - b|, saturated at the largest Nanos (stamps from a bad sample may be anything).
+Nanos abs_diff(Nanos a, Nanos b) {
+  const auto d = a > b ? static_cast<std::uint64_t>(a) - static_cast<std::uint64_t>(b)
+                       : static_cast<std::uint64_t>(b) - static_cast<std::uint64_t>(a);
+  return d > static_cast<std::uint64_t>(std::numeric_limits<Nanos>::max()) ? std::numeric_limits<Nanos>::max()
+                                                                            : static_cast<Nanos>(d);
+}
 
 needle::Model make_model(const NeedleEstimatorNode::Params& p) {
   return needle::Model(p.needle, p.tissue, p.model);

@@ -26,9 +26,15 @@ control::Method method_from(const std::string& s) {
 bool finite(double x) { return std::isfinite(x); }
 
 std::string age_problem(const char* topic, runtime::Nanos now, runtime::Nanos stamp, double max_age) {
-  const double age = runtime::to_seconds(now - stamp);
-  if (age <= max_age) return {};
+  // In double: a bad sample's stamp may be anything (INT64_MIN included).
+  const double age = 1e-9 * (static_cast<double>(now) - static_cast<double>(stamp));
   std::ostringstream s;
+  if (age < -max_age) {
+    // A stamp from the future would never go stale: the age check defeated.
+    s << topic << " stamped " << -age << " s in the future (limit " << max_age << " s)";
+    return s.str();
+  }
+  if (age <= max_age) return {};
   s << topic << " stale: " << age << " s old (limit " << max_age << " s)";
   return s.str();
 }
