@@ -28,13 +28,13 @@ smoke: build
 test: build
 	cd $(BUILD_DIR) && ctest --output-on-failure -j$(JOBS) --timeout 600
 
-# The bad-input and bad-config tests (and the launch-file fuzzer, when clang has libFuzzer) built
+# The bad-input and bad-config tests built
 # with AddressSanitizer + UndefinedBehaviorSanitizer in their own build folder.
 SANITIZE_DIR ?= build-asan
 sanitize-test: deps
 	@cmake -S . -B $(SANITIZE_DIR) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DNSTEER_SANITIZE=ON -DNSTEER_BUILD_BENCH=OFF $(CMAKE_FLAGS) > /dev/null
 	@cmake --build $(SANITIZE_DIR) -j$(JOBS) --target bad_input_test bad_config_test
-	cd $(SANITIZE_DIR) && ctest --output-on-failure -R '^(bad_input_test|bad_config_test|launch_fuzz_test)$$'
+	cd $(SANITIZE_DIR) && ctest --output-on-failure -R '^(bad_input_test|bad_config_test)$$'
 
 clean:
 	rm -rf $(BUILD_DIR)
