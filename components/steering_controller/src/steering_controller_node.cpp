@@ -26,9 +26,15 @@ control::Method method_from(const std::string& s) {
 bool finite(double x) { return std::isfinite(x); }
 
 std::string age_problem(const char* topic, runtime::Nanos now, runtime::Nanos stamp, double max_age) {
-  const double age = runtime::to_seconds(now - stamp);
-  if (age <= max_age) return {};
+  // In double: a bad sample's stamp may be anything (INT64_MIN included).
+  const double age = 1e-9 * (static_cast<double>(now) - static_cast<double>(stamp));
   std::ostringstream s;
+  if (age < -max_age) {
+    // A stamp from the future would never go stale: the age check defeated.
+    s << topic << " stamped " << -age << " s in the future (limit " << max_age << " s)";
+    return s.str();
+  }
+  if (age <= max_age) return {};
   s << topic << " stale: " << age << " s old (limit " << max_age << " s)";
   return s.str();
 }
@@ -215,7 +221,9 @@ SteeringControllerNode::SteeringControllerNode(runtime::Context& ctx, const Para
       });
   ctx.subscribe<nsteer::actuation::RobotState>(
       "actuation/robot_state", runtime::Qos::state, [this](const nsteer::actuation::RobotState& m) {
-        robot_.invalid = msgs::is_finite(m.X_0_tcp()) ? "" : "actuation/robot_state: non-finite or non-unit X_0_tcp";
+        // Finite but absurd (1e300 m) poses poison the needle model as surely as NaN does.
+        const bool ok = msgs::is_finite(m.X_0_tcp()) && msgs::to_eigen(m.X_0_tcp().p()).norm() <= 10.0;
+        robot_.invalid = ok ? "" : "actuation/robot_state: X_0_tcp non-finite, non-unit or farther than 10 m";
         robot_.msg = m;
       });
   ctx.subscribe<nsteer::actuation::NidState>("actuation/nid_state", runtime::Qos::state,
