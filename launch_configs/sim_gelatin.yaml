@@ -133,9 +133,11 @@ processes:
   # second demo, another program) is no failure: it then listens on a free port and says which
   # ("[console] [console] warn: console on http://127.0.0.1:NNNNN/: port 8080 is in use ...").
   # Its force plot from control/status (125 Hz) instead of every 1 kHz sensing/wrench sample:
-  # a third less CPU (components/console/README.md).
+  # a third less CPU (components/console/README.md). on_exit: ignore — if the console dies, the
+  # launch says so and the insertion goes on (STOP is also `nsteer stop` in any shell).
   - name: console
     host: laptop
+    on_exit: ignore
     nodes:
       - name: console
         component: console

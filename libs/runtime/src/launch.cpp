@@ -129,9 +129,12 @@ LaunchSpec load_launch_file(const std::string& path) {
     if (!host_names.contains(p.host)) {
       throw ConfigError(pr.where("host") + ": '" + ppath + ".host': unknown host '" + p.host + "'");
     }
-    p.ends_launch = pr.choice("on_exit", "fault", {"fault", "end_launch"},
-                              "what its exit means to nsteer launch: fault (stop all, exit 1) or "
-                              "end_launch (stop the others, exit with its code)") == "end_launch";
+    const std::string on_exit = pr.choice("on_exit", "fault", {"fault", "end_launch", "ignore"},
+                                          "what its exit means to nsteer launch: fault (stop all, exit 1), "
+                                          "end_launch (stop the others, exit with its code) or ignore "
+                                          "(report it, the others go on)");
+    p.ends_launch = on_exit == "end_launch";
+    p.ignore_exit = on_exit == "ignore";
     pr.raw("nodes");
     const auto nodes = map_list(pr, processes[pi], "nodes", path);
     if (nodes.empty()) throw ConfigError(pr.where("nodes") + ": '" + ppath + ".nodes' must not be empty");

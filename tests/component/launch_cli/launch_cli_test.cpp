@@ -94,6 +94,32 @@ TEST(LaunchCli, ADyingProcessStopsTheOthersAndIsNamed) {
   EXPECT_NE(launcher.err().find("process 'phantom' was killed by signal"), std::string::npos) << launcher.err();
 }
 
+// on_exit: ignore — a watch-only process (the console in make demo) may die without ending the
+// launch: its exit is reported, the others go on, and the launch still ends cleanly.
+TEST(LaunchCli, AnIgnoredProcessMayDieAndTheOthersGoOn) {
+  const int domain = unique_domain();
+  auto file = TempLaunchFile::from_text(
+      "domain: " + std::to_string(domain) + "\nqos_file: " + source_path("deploy/qos/nsteer.xml") +
+      "\nhosts:\n  local: {address: 127.0.0.1}\n"
+      "processes:\n"
+      "  - {name: phantom, host: local, nodes: [{name: phantom_motion, component: phantom_motion, backend: sim}]}\n"
+      "  - {name: monitor, host: local, on_exit: ignore, nodes: [{name: health, component: health_monitor}]}\n");
+  ChildProcess launcher(bin_path("nsteer"), launch_args(file, {"--duration", "4"}), ProcessOptions::quiet());
+  ASSERT_TRUE(launcher.wait_for_output("started 'monitor'", 10s)) << launcher.out();
+  const std::regex pid_re(R"(started 'monitor' \(pid (\d+)\))");
+  std::smatch m;
+  const std::string out = launcher.out();
+  ASSERT_TRUE(std::regex_search(out, m, pid_re)) << out;
+  std::this_thread::sleep_for(500ms);
+  ASSERT_EQ(::kill(std::stoi(m[1]), SIGKILL), 0);
+  const auto code = launcher.wait_for_exit(20s);
+  ASSERT_TRUE(code.has_value());
+  EXPECT_EQ(*code, 0) << launcher.out() << launcher.err();
+  EXPECT_NE(launcher.err().find("process 'monitor' was killed by signal"), std::string::npos) << launcher.err();
+  EXPECT_NE(launcher.err().find("(on_exit: ignore); the others go on"), std::string::npos) << launcher.err();
+  EXPECT_NE(launcher.out().find("4.0 s elapsed, stopping"), std::string::npos) << launcher.out();
+}
+
 // The smoke pipeline as discovery-server clients of a server on 127.0.0.1:port.
 std::string discovery_server_smoke(int domain, int port) {
   return "domain: " + std::to_string(domain) + "\nqos_file: " + source_path("deploy/qos/nsteer.xml") +

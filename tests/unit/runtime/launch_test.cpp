@@ -66,6 +66,26 @@ TEST_F(LaunchFile, ParsesAGoodFile) {
   ASSERT_EQ(spec.processes.size(), 1u);
   EXPECT_EQ(spec.processes[0].nodes[0].component, "dummy");
   EXPECT_EQ(spec.processes[0].nodes[0].params["gain"].as<double>(), 2.0);
+  EXPECT_FALSE(spec.processes[0].ends_launch);  // on_exit: fault by default
+  EXPECT_FALSE(spec.processes[0].ignore_exit);
+}
+
+TEST_F(LaunchFile, OnExitChoosesWhatAProcessExitMeans) {
+  auto with = [&](const std::string& on_exit) {
+    std::string text = kGood;
+    text.replace(text.find("    host: laptop"), 16, "    host: laptop\n    on_exit: " + on_exit);
+    return load_launch_file(write(text)).processes[0];
+  };
+  EXPECT_TRUE(with("end_launch").ends_launch);
+  EXPECT_FALSE(with("end_launch").ignore_exit);
+  EXPECT_TRUE(with("ignore").ignore_exit);
+  EXPECT_FALSE(with("ignore").ends_launch);
+  EXPECT_FALSE(with("fault").ignore_exit);
+  EXPECT_NE(error_of([&] {
+              std::string text = kGood;
+              return text.replace(text.find("    host: laptop"), 16, "    host: laptop\n    on_exit: restart");
+            }()).find("'processes[0].on_exit'"),
+            std::string::npos);
 }
 
 TEST_F(LaunchFile, BadFilesNameLineAndKey) {

@@ -15,6 +15,7 @@
 
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -57,6 +58,8 @@ struct Child {
   std::string pending;
   bool running = false;
   bool ends_launch = false;  // on_exit: end_launch
+  bool ignore_exit = false;  // on_exit: ignore
+  bool exit_reported = false;  // an ignored exit, already reported while the others ran
   int status = 0;
 };
 
@@ -128,9 +131,9 @@ std::string describe_exit(int status) {
   return "stopped";
 }
 
-// Reaps children that have exited; returns the first one that did so, if any.
-Child* reap(std::vector<Child>& children) {
-  Child* first = nullptr;
+// Every child that exited since the last call, in launch-file order.
+std::vector<Child*> reap(std::vector<Child>& children) {
+  std::vector<Child*> dead;
   for (auto& c : children) {
     if (!c.running) continue;
     int status = 0;
@@ -138,10 +141,10 @@ Child* reap(std::vector<Child>& children) {
       c.running = false;
       c.status = status;
       drain(c);
-      if (first == nullptr) first = &c;
+      dead.push_back(&c);
     }
   }
-  return first;
+  return dead;
 }
 
 void pump(std::vector<Child>& children, int timeout_ms) {
@@ -262,6 +265,7 @@ int launch_main(const Args& raw) {
     Child c;
     c.name = p.name;
     c.ends_launch = p.ends_launch;
+    c.ignore_exit = p.ignore_exit;
     c.argv = process_command(p, file, domain);
     children.push_back(std::move(c));
   }
@@ -320,16 +324,30 @@ int launch_main(const Args& raw) {
       std::printf("nsteer launch: interrupted, stopping %zu processes\n", children.size());
       break;
     }
-    if (Child* dead = reap(children)) {
+    bool end = false;
+    for (Child* dead : reap(children)) {
       if (dead->ends_launch && WIFEXITED(dead->status)) {
         rc = WEXITSTATUS(dead->status);
         std::printf("nsteer launch: process '%s' %s and ends the launch; stopping the others\n", dead->name.c_str(),
                     describe_exit(dead->status).c_str());
+        end = true;
         break;
+      }
+      if (dead->ignore_exit) {
+        std::fprintf(stderr, "nsteer launch: process '%s' %s (on_exit: ignore); the others go on\n",
+                     dead->name.c_str(), describe_exit(dead->status).c_str());
+        dead->exit_reported = true;
+        continue;
       }
       std::fprintf(stderr, "nsteer launch: process '%s' %s unexpectedly; stopping the others\n", dead->name.c_str(),
                    describe_exit(dead->status).c_str());
       rc = 1;
+      end = true;
+      break;
+    }
+    if (end) break;
+    if (std::none_of(children.begin(), children.end(), [](const Child& c) { return c.running; })) {
+      std::printf("nsteer launch: every process has exited\n");
       break;
     }
     if (duration > 0 && Clock::now() - start >= std::chrono::duration<double>(duration)) {
@@ -341,6 +359,7 @@ int launch_main(const Args& raw) {
   clock_check.reset();  // before the nodes stop
   if (!stop_all(children, grace)) rc = 1;
   for (const auto& c : children) {
+    if (c.exit_reported) continue;  // an ignored exit, reported when it happened
     const bool clean = WIFEXITED(c.status) ? WEXITSTATUS(c.status) == 0
                                            : WIFSIGNALED(c.status) && WTERMSIG(c.status) == SIGTERM;
     if (!clean && rc == 0) {

@@ -27,8 +27,10 @@ struct ProcessSpec {
   std::string name;
   std::string host;
   // on_exit: end_launch — its exit (e.g. insertion_runner after one insertion) ends the launch
-  // with its exit code; otherwise any exit before the stop is a fault.
+  // with its exit code; ignore — its exit is reported and the others go on (a watch-only
+  // process such as the console); fault (default) — any exit before the stop is a fault.
   bool ends_launch = false;
+  bool ignore_exit = false;
   std::vector<NodeSpec> nodes;
   std::string where;
 };
