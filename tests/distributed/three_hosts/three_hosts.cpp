@@ -12,6 +12,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <nsteer/testing/component.hpp>
+#include <nsteer/testing/launch_copy.hpp>
 
 #include "netns_lab.hpp"
 
@@ -23,39 +24,23 @@ namespace fs = std::filesystem;
 
 constexpr const char* kIp = "/usr/sbin/ip";
 
-YAML::Node find_node(const YAML::Node& root, const std::string& name) {
-  for (const auto& p : root["processes"]) {
-    for (const auto& n : p["nodes"]) {
-      if (n["name"].as<std::string>() == name) return n;
-    }
-  }
-  return YAML::Node(YAML::NodeType::Undefined);
-}
-
 // sim_three_hosts.yaml with only what makes it short and private changed (as sim_launch_test
 // does for sim_gelatin.yaml): its own domain, a target 25 mm deep, 4 mm/s, a run folder in dir.
 fs::path write_short_launch_file(const fs::path& dir, int domain, Discovery discovery) {
-  YAML::Node root = YAML::LoadFile(source_path("launch_configs/sim_three_hosts.yaml"));
-  root["domain"] = domain;
-  root["qos_file"] = source_path("deploy/qos/nsteer.xml");
-  auto set = [&](const std::string& node, const std::string& key, const YAML::Node& value) {
-    YAML::Node n = find_node(root, node);
-    if (!n.IsMap()) throw std::runtime_error("sim_three_hosts.yaml has no node " + node);
-    n["params"][key] = value;
-  };
-  set("sim_world", "target_mm", YAML::Load("[1.5, -1.0, 25.0]"));
-  set("steering_controller", "v_tip_mps", YAML::Load("0.004"));
-  set("insertion_runner", "run_dir", YAML::Node((dir / "run").string()));
-  set("insertion_runner", "timeout_s", YAML::Load("60"));
-  set("recorder", "output", YAML::Node((dir / "run" / "recording.mcap").string()));
+  LaunchCopy launch("launch_configs/sim_three_hosts.yaml", domain);
+  launch.set("sim_world", "target_mm", YAML::Load("[1.5, -1.0, 25.0]"));
+  launch.set("steering_controller", "v_tip_mps", YAML::Load("0.004"));
+  launch.set("insertion_runner", "run_dir", YAML::Node((dir / "run").string()));
+  launch.set("insertion_runner", "timeout_s", YAML::Load("60"));
+  launch.set("recorder", "output", YAML::Node((dir / "run" / "recording.mcap").string()));
   if (discovery == Discovery::discovery_server) {
-    root["qos_profile"] = "discovery_client";
-    root["discovery_server"] = YAML::Load("{host: cell_pc, port: 11811}");
-    set("recorder", "participant_profile", YAML::Node("discovery_super_client"));
+    launch.root()["qos_profile"] = "discovery_client";
+    launch.root()["discovery_server"] = YAML::Load("{host: cell_pc, port: 11811}");
+    launch.set("recorder", "participant_profile", YAML::Node("discovery_super_client"));
   }
-  set("recorder", "qos_file", YAML::Node(source_path("deploy/qos/nsteer.xml")));
+  launch.set("recorder", "qos_file", YAML::Node(source_path("deploy/qos/nsteer.xml")));
   const fs::path file = dir / "sim_three_hosts_short.yaml";
-  std::ofstream(file) << YAML::Dump(root) << "\n";
+  launch.write(file);
   return file;
 }
 

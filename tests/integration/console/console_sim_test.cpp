@@ -37,6 +37,7 @@
 #include <nlohmann/json.hpp>
 #include <yaml-cpp/yaml.h>
 
+#include <nsteer/testing/launch_copy.hpp>
 #include <nsteer/testing/timing_goal.hpp>
 #include <nsteer/msgs/types.hpp>
 #include <nsteer/testing/component.hpp>
@@ -54,13 +55,6 @@ constexpr const char* kToken = "console-sim-test-token";
 constexpr const char* kFrozenProcess = "monitor";  // the health_monitor: nothing depends on it
 constexpr const char* kFrozenNode = "health";
 constexpr double kMinStreamS = 10.5;
-
-YAML::Node find_node(const YAML::Node& root, const std::string& name) {
-  for (const auto& p : root["processes"])
-    for (const auto& n : p["nodes"])
-      if (n["name"].as<std::string>() == name) return n;
-  return YAML::Node(YAML::NodeType::Undefined);
-}
 
 std::int64_t wall_ms() {
   return std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::system_clock::now().time_since_epoch())
@@ -107,26 +101,19 @@ TEST(ConsoleSim, PageOnTheSimulatedSystemOverDds) {
   const fs::path dir = fs::temp_directory_path() / ("nsteer_console_sim_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
-  YAML::Node root = YAML::LoadFile(source_path("launch_configs/sim_gelatin.yaml"));
   const int domain = unique_domain();
-  root["domain"] = domain;
-  root["qos_file"] = source_path("deploy/qos/nsteer.xml");
-  auto set = [&](const std::string& node, const std::string& key, const YAML::Node& value) {
-    YAML::Node n = find_node(root, node);
-    ASSERT_TRUE(n.IsMap()) << "sim_gelatin.yaml has no node " << node;
-    n["params"][key] = value;
-  };
-  set("sim_world", "target_mm", YAML::Load("[1.5, -1.0, 25.0]"));
-  set("insertion_runner", "run_dir", YAML::Node((dir / "run").string()));
-  set("insertion_runner", "timeout_s", YAML::Load("60"));
-  set("insertion_runner", "start_after_s", YAML::Load("600"));  // START comes from the page
-  set("insertion_runner", "stop_when_done", YAML::Load("false"));
-  set("insertion_runner", "plots", YAML::Load("false"));
-  set("recorder", "output", YAML::Node((dir / "run" / "recording.mcap").string()));
-  set("console", "port", YAML::Load("0"));  // a free one, read from its event
-  set("console", "token", YAML::Node(std::string(kToken)));
+  LaunchCopy launch("launch_configs/sim_gelatin.yaml", domain);
+  launch.set("sim_world", "target_mm", YAML::Load("[1.5, -1.0, 25.0]"));
+  launch.set("insertion_runner", "run_dir", YAML::Node((dir / "run").string()));
+  launch.set("insertion_runner", "timeout_s", YAML::Load("60"));
+  launch.set("insertion_runner", "start_after_s", YAML::Load("600"));  // START comes from the page
+  launch.set("insertion_runner", "stop_when_done", YAML::Load("false"));
+  launch.set("insertion_runner", "plots", YAML::Load("false"));
+  launch.set("recorder", "output", YAML::Node((dir / "run" / "recording.mcap").string()));
+  launch.set("console", "port", YAML::Load("0"));  // a free one, read from its event
+  launch.set("console", "token", YAML::Node(std::string(kToken)));
   const fs::path file = dir / "sim_gelatin_console.yaml";
-  std::ofstream(file) << YAML::Dump(root) << "\n";
+  launch.write(file);
 
   // Chromium first: its start-up overlaps the system's. It waits for the console's URL in url_file.
   const fs::path url_file = dir / "url";

@@ -33,6 +33,7 @@
 
 #include <nsteer/msgs/types.hpp>
 #include <nsteer/testing/component.hpp>
+#include <nsteer/testing/launch_copy.hpp>
 
 namespace nsteer::testing {
 
@@ -53,13 +54,11 @@ class FaultDeployment {
         victim_exe_(std::move(victim_exe)),
         dir_(std::filesystem::temp_directory_path() / ("nsteer_" + tag + "_" + std::to_string(::getpid()))),
         domain_(unique_domain()),
+        launch_("launch_configs/sim_gelatin.yaml", domain_),
         probe_(domain_) {
     namespace fs = std::filesystem;
     fs::remove_all(dir_);
     fs::create_directories(dir_);
-    root_ = YAML::LoadFile(source_path("launch_configs/sim_gelatin.yaml"));
-    root_["domain"] = domain_;
-    root_["qos_file"] = source_path("deploy/qos/nsteer.xml");
     set("sim_world", "target_mm", YAML::Load("[1.5, -1.0, 25.0]"));
     set("steering_controller", "v_tip_mps", YAML::Load("0.004"));
     set("steering_controller", "align_timeout_s", YAML::Load("1.0"));
@@ -82,15 +81,7 @@ class FaultDeployment {
   }
 
   // Sets params[key] of a node of the launch file (before start_until_insert).
-  void set(const std::string& node, const std::string& key, const YAML::Node& value) {
-    for (auto p : root_["processes"])
-      for (auto n : p["nodes"])
-        if (n["name"].as<std::string>() == node) {
-          n["params"][key] = value;
-          return;
-        }
-    ADD_FAILURE() << "sim_gelatin.yaml has no node " << node;
-  }
+  void set(const std::string& node, const std::string& key, const YAML::Node& value) { launch_.set(node, key, value); }
 
   // Starts the launch and the victim; true once control/status shows INSERT. Fast DDS 2.9 here
   // now and then segfaults a process at start-up (TypeIdentifier::_d() in the type lookup): such
@@ -98,10 +89,10 @@ class FaultDeployment {
   bool start_until_insert() {
     using namespace std::chrono_literals;
     const auto full = dir_ / "full.yaml";
-    std::ofstream(full) << YAML::Dump(root_) << "\n";
-    YAML::Node launched = YAML::Clone(root_);
+    launch_.write(full);
+    YAML::Node launched = YAML::Clone(launch_.root());
     YAML::Node kept(YAML::NodeType::Sequence);
-    for (const auto& p : root_["processes"]) {
+    for (const auto& p : launch_.root()["processes"]) {
       const std::string name = p["name"].as<std::string>();
       if (name != victim_process_ && name != "recorder" && name != "monitor" && name != "console") {
         kept.push_back(YAML::Clone(p));
@@ -173,7 +164,7 @@ class FaultDeployment {
   std::string victim_exe_;
   std::filesystem::path dir_;
   int domain_;
-  YAML::Node root_;
+  LaunchCopy launch_;
   Probe probe_;
   std::unique_ptr<ChildProcess> victim_, launcher_;
   int crashed_starts_ = 0;

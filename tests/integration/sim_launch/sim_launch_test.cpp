@@ -13,6 +13,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <nsteer/testing/component.hpp>
+#include <nsteer/testing/launch_copy.hpp>
 
 namespace nsteer::testing {
 namespace {
@@ -20,41 +21,20 @@ namespace {
 using namespace std::chrono_literals;
 namespace fs = std::filesystem;
 
-// The node entry called `name` (a YAML::Node refers into root: changes land in root).
-YAML::Node find_node(const YAML::Node& root, const std::string& name) {
-  for (const auto& p : root["processes"]) {
-    for (const auto& n : p["nodes"]) {
-      if (n["name"].as<std::string>() == name) return n;
-    }
-  }
-  return YAML::Node(YAML::NodeType::Undefined);
-}
-
 TEST(SimLaunch, OneShortInsertionOverDdsEndsTheLaunchWithTheTargetingError) {
   const fs::path dir = fs::temp_directory_path() / ("nsteer_sim_launch_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
-  YAML::Node root = YAML::LoadFile(source_path("launch_configs/sim_gelatin.yaml"));
-  const int domain = unique_domain();
-  root["domain"] = domain;
-  root["qos_file"] = source_path("deploy/qos/nsteer.xml");
-  auto set = [&](const std::string& node, const std::string& key, const YAML::Node& value) {
-    YAML::Node n = find_node(root, node);
-    ASSERT_TRUE(n.IsMap()) << "sim_gelatin.yaml has no node " << node;
-    n["params"][key] = value;
-  };
-  set("sim_world", "target_mm", YAML::Load("[1.5, -1.0, 25.0]"));
-  set("steering_controller", "v_tip_mps", YAML::Load("0.004"));
-  set("insertion_runner", "run_dir", YAML::Node((dir / "run").string()));
-  set("insertion_runner", "timeout_s", YAML::Load("60"));
-  set("insertion_runner", "start_after_s", YAML::Load("3"));  // no wait for the motion model: a short test
-  set("recorder", "output", YAML::Node((dir / "run" / "recording.mcap").string()));
-  set("console", "port", YAML::Load("0"));  // any free port: never the demo's 8080
+  LaunchCopy launch("launch_configs/sim_gelatin.yaml", unique_domain());
+  launch.set("sim_world", "target_mm", YAML::Load("[1.5, -1.0, 25.0]"));
+  launch.set("steering_controller", "v_tip_mps", YAML::Load("0.004"));
+  launch.set("insertion_runner", "run_dir", YAML::Node((dir / "run").string()));
+  launch.set("insertion_runner", "timeout_s", YAML::Load("60"));
+  launch.set("insertion_runner", "start_after_s", YAML::Load("3"));  // no wait for the motion model: a short test
+  launch.set("recorder", "output", YAML::Node((dir / "run" / "recording.mcap").string()));
+  launch.set("console", "port", YAML::Load("0"));  // any free port: never the demo's 8080
   const fs::path file = dir / "sim_gelatin_short.yaml";
-  {
-    std::ofstream out(file);
-    out << YAML::Dump(root) << "\n";
-  }
+  launch.write(file);
 
   ChildProcess launcher(bin_path("nsteer"), {"launch", file.string(), "--grace", "5"});
   const auto code = launcher.wait_for_exit(150s);
