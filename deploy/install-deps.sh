@@ -6,6 +6,7 @@ set -euo pipefail
 packages=(
   # toolchain
   g++ cmake make pkg-config git
+  mold  # linker, several times faster than GNU ld (used when installed: CMakeLists.txt)
   # DDS: Fast DDS 2.9 and its generator (fastddsgen 2.3 needs a JRE), CLI tools, docs
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools default-jre-headless
   # algorithms
@@ -23,7 +24,19 @@ packages=(
   nftables  # the no-multicast network namespaces of tests/distributed
   # operator console: HTTP server, JSON; chromium (and node) for its browser test
   libcpp-httplib-dev nlohmann-json3-dev chromium nodejs
+  # Raspberry Pi cross-build (deploy/toolchains/rpi-arm64.cmake) and qemu-user to run it in the
+  # multi-host test: the arm64 builds of Fast DDS and yaml-cpp next to the amd64 ones (multiarch)
+  crossbuild-essential-arm64 qemu-user libfastrtps-dev:arm64 libyaml-cpp0.7:arm64
 )
+
+# The :arm64 packages need the architecture enabled in dpkg (apt-get update follows below).
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+added_arch=0
+if ! dpkg --print-foreign-architectures | grep -qx arm64; then
+  $SUDO dpkg --add-architecture arm64
+  added_arch=1
+fi
 
 missing=()
 for p in "${packages[@]}"; do
@@ -32,11 +45,9 @@ for p in "${packages[@]}"; do
   fi
 done
 
-if [ ${#missing[@]} -eq 0 ]; then
+if [ ${#missing[@]} -eq 0 ] && [ $added_arch -eq 0 ]; then
   echo "install-deps: all ${#packages[@]} packages present"
 else
-  SUDO=""
-  if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
   echo "install-deps: installing ${missing[*]}"
   export DEBIAN_FRONTEND=noninteractive
   $SUDO apt-get update -q

@@ -10,10 +10,10 @@ set(gen_sources "")
 set(gen_outputs "")
 foreach(m ${NSTEER_IDL_MODULES})
   list(APPEND idl_files ${CMAKE_CURRENT_SOURCE_DIR}/${m}.idl)
-  foreach(suffix .cxx PubSubTypes.cxx TypeObject.cxx)
+  foreach(suffix .cxx PubSubTypes.cxx)
     list(APPEND gen_sources ${gen_dir}/${m}${suffix})
   endforeach()
-  foreach(suffix .h PubSubTypes.h TypeObject.h)
+  foreach(suffix .h PubSubTypes.h)
     list(APPEND gen_outputs ${gen_dir}/${m}${suffix})
   endforeach()
 endforeach()
@@ -23,10 +23,10 @@ add_custom_command(
   COMMAND ${CMAKE_COMMAND} -E make_directory ${gen_dir} ${gen_dir}/tmp
   # -t: the preprocessed IDL goes to this build's own temporary folder; in the default (/tmp,
   # fixed file names) two builds generating at once read each other's half-written files.
-  COMMAND ${FASTDDSGEN} -replace -cs -typeobject -t ${gen_dir}/tmp -d ${gen_dir} -I ${CMAKE_CURRENT_SOURCE_DIR} ${idl_files}
-  COMMAND ${CMAKE_COMMAND} -DGEN_DIR=${gen_dir} "-DMODULES=${NSTEER_IDL_MODULES}"
-          -P ${CMAKE_CURRENT_SOURCE_DIR}/strip_type_registration.cmake
-  DEPENDS ${idl_files} ${CMAKE_CURRENT_SOURCE_DIR}/strip_type_registration.cmake
+  # No -typeobject: endpoints announce no TypeObject (types match by name, the tools decode
+  # through the embedded IDL texts), and the type-object sources were a fifth of the build.
+  COMMAND ${FASTDDSGEN} -replace -cs -t ${gen_dir}/tmp -d ${gen_dir} -I ${CMAKE_CURRENT_SOURCE_DIR} ${idl_files}
+  DEPENDS ${idl_files}
   COMMENT "fastddsgen: generating the nsteer message set"
   VERBATIM)
 

@@ -2,26 +2,16 @@
 
 #include <nsteer/msgs/idl_texts.hpp>
 
-#include <mutex>
-
 #include <fastdds/dds/topic/TopicDataType.hpp>
 #include <fastrtps/rtps/common/SerializedPayload.h>
 
 #include "actuationPubSubTypes.h"
-#include "actuationTypeObject.h"
-#include "commonTypeObject.h"
 #include "controlPubSubTypes.h"
-#include "controlTypeObject.h"
 #include "estimationPubSubTypes.h"
-#include "estimationTypeObject.h"
 #include "imagingPubSubTypes.h"
-#include "imagingTypeObject.h"
 #include "sensingPubSubTypes.h"
-#include "sensingTypeObject.h"
 #include "simPubSubTypes.h"
-#include "simTypeObject.h"
 #include "systemPubSubTypes.h"
-#include "systemTypeObject.h"
 
 namespace nsteer::msgs {
 
@@ -121,20 +111,6 @@ const TypeInfo* find_type(std::string_view dds_name) {
 const runtime::CodecRegistry& codecs() {
   static const Codecs registry;
   return registry;
-}
-
-void register_type_objects() {
-  static std::once_flag once;
-  std::call_once(once, [] {
-    registercommonTypes();
-    registerimagingTypes();
-    registersensingTypes();
-    registeractuationTypes();
-    registerestimationTypes();
-    registercontrolTypes();
-    registersystemTypes();
-    registersimTypes();
-  });
 }
 
 std::string resolved_idl(const std::string& module) {

@@ -286,10 +286,6 @@ class DdsExecutor::Impl {
     if (options_.domain < 0 || options_.domain > 232) {
       throw std::runtime_error("DDS domain " + std::to_string(options_.domain) + " out of range [0, 232]");
     }
-    // Before the participant exists: its discovery threads use Fast DDS's TypeObjectFactory,
-    // which is not safe against a concurrent registration (seen as a SIGSEGV in
-    // TypeObjectFactory::add_type_identifier during start-up of the 13-process system).
-    msgs::register_type_objects();
     participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(options_.domain), pqos);
     if (participant_ == nullptr) {
       throw std::runtime_error("Fast DDS could not create a participant on domain " +
@@ -347,7 +343,9 @@ class DdsExecutor::Impl {
       fdds::TypeSupport support(type.make_type_support());
       // Endpoints announce no TypeObject / TypeInformation: types match by name (as the raw
       // participants of the tools do), and remote discovery never builds dynamic types from
-      // announced type objects on Fast DDS's listener threads (the racy path of the crash above).
+      // announced type objects on Fast DDS's listener threads (a racy path of Fast DDS 2.9's
+      // TypeObjectFactory: a SIGSEGV in add_type_identifier during start-up was seen when the
+      // generated type objects were still registered).
       support->auto_fill_type_object(false);
       support->auto_fill_type_information(false);
       if (support.register_type(participant_) != ReturnCode_t::RETCODE_OK) {

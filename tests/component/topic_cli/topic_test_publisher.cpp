@@ -141,7 +141,6 @@ int main(int argc, char** argv) {
   std::signal(SIGTERM, on_signal);
   std::signal(SIGINT, on_signal);
 
-  msgs::register_type_objects();
   auto* factory = fdds::DomainParticipantFactory::get_instance();
   fdds::DomainParticipantQos pq = fdds::PARTICIPANT_QOS_DEFAULT;
   pq.name("topic_test_publisher");

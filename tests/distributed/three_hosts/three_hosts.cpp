@@ -4,9 +4,12 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <regex>
+#include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <yaml-cpp/yaml.h>
@@ -46,8 +49,29 @@ fs::path write_short_launch_file(const fs::path& dir, int domain, Discovery disc
 
 }  // namespace
 
-void run_three_host_insertion(Discovery discovery) {
+int elf_machine(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  unsigned char header[20] = {};
+  if (!in.read(reinterpret_cast<char*>(header), sizeof header)) return -1;
+  if (header[0] != 0x7f || header[1] != 'E' || header[2] != 'L' || header[3] != 'F') return -1;
+  return header[18] | (header[19] << 8);  // e_machine, little-endian (EI_DATA 1 on both)
+}
+
+void run_three_host_insertion(Discovery discovery, PiShare pi) {
   const bool ds = discovery == Discovery::discovery_server;
+  const bool arm64 = pi == PiShare::arm64_qemu;
+  std::string nid_arm64;
+  const std::string qemu = "/usr/bin/qemu-aarch64";
+  if (arm64) {
+    const char* dir = std::getenv("NSTEER_RPI_BIN_DIR");
+    if (dir == nullptr || *dir == '\0') {
+      GTEST_SKIP() << "no arm64 build of the Pi's share: the build found no cross tool chain "
+                      "(NSTEER_RPI_CROSS, cmake/rpi_cross.cmake; deploy/install-deps.sh installs it)";
+    }
+    nid_arm64 = std::string(dir) + "/nsteer_nid_driver";
+    ASSERT_EQ(elf_machine(nid_arm64), 183) << nid_arm64 << " is not an AArch64 executable";
+    ASSERT_EQ(::access(qemu.c_str(), X_OK), 0) << qemu << " missing (Debian package qemu-user)";
+  }
   const fs::path dir = fs::temp_directory_path() /
                        ("nsteer_three_hosts_" + std::string(ds ? "ds_" : "mc_") + std::to_string(::getpid()));
   fs::remove_all(dir);
@@ -90,7 +114,14 @@ void run_three_host_insertion(Discovery discovery) {
   }
   const auto start = std::chrono::steady_clock::now();
   auto us_pc = launch("us_pc");
-  auto rpi = launch("rpi");
+  // The Pi runs only nid_driver: as its systemd unit (deploy/systemd/nsteer-nid.service) does,
+  // the component's own executable with the launch file's process, here the arm64 one emulated.
+  // qemu_multicast_if_shim.c: qemu-user 7.2 lacks one socket option Fast DDS sets.
+  const char* shim = std::getenv("NSTEER_QEMU_SHIM");
+  std::vector<std::string> qemu_argv = {qemu};
+  if (shim != nullptr && *shim != '\0') qemu_argv.insert(qemu_argv.end(), {"-E", std::string("LD_PRELOAD=") + shim});
+  qemu_argv.insert(qemu_argv.end(), {nid_arm64, "--launch", file.string(), "--process", "nid"});
+  auto rpi = arm64 ? std::make_unique<ChildProcess>(kIp, lab->exec_argv("rpi", qemu_argv)) : launch("rpi");
   auto cell_pc = launch("cell_pc");
 
   const auto code = cell_pc->wait_for_exit(150s);
@@ -104,8 +135,9 @@ void run_three_host_insertion(Discovery discovery) {
   std::smatch m;
   ASSERT_TRUE(std::regex_search(out, m, error_line)) << out;
   const double error_mm = std::stod(m[1]);
-  std::printf("three hosts (%s): targeting error %.2f mm, cell_pc share ran %.1f s\n",
-              ds ? "discovery server" : "multicast", error_mm, seconds);
+  std::printf("three hosts (%s%s): targeting error %.2f mm, cell_pc share ran %.1f s\n",
+              ds ? "discovery server" : "multicast", arm64 ? ", the Pi's nid_driver arm64 under qemu" : "",
+              error_mm, seconds);
   EXPECT_LE(error_mm, 2.0) << out;
   if (ds) {
     EXPECT_NE(out.find("discovery server " + cell_address + ":11811 (host 'cell_pc') answered"), std::string::npos)
@@ -125,7 +157,11 @@ void run_three_host_insertion(Discovery discovery) {
     share->signal(SIGTERM);
     EXPECT_EQ(share->wait_for_exit(10s), std::optional<int>(0)) << share->out() << share->err();
   }
-  EXPECT_NE(rpi->out().find("started 'nid'"), std::string::npos) << rpi->out();
+  if (arm64) {
+    EXPECT_NE(rpi->err().find("process 'nid' on host 'rpi'"), std::string::npos) << rpi->err();
+  } else {
+    EXPECT_NE(rpi->out().find("started 'nid'"), std::string::npos) << rpi->out();
+  }
   EXPECT_NE(us_pc->out().find("started 'imager'"), std::string::npos) << us_pc->out();
   if (server) server->terminate(2000ms);
   if (ds) {

@@ -3,6 +3,8 @@
 // it. Shared by the multicast and the discovery-server variants.
 #pragma once
 
+#include <string>
+
 namespace nsteer::testing {
 
 enum class Discovery {
@@ -10,9 +12,20 @@ enum class Discovery {
   discovery_server,  // no multicast at all; `fastdds discovery` on cell_pc, clients everywhere
 };
 
+// What runs in the Pi's namespace.
+enum class PiShare {
+  native,          // `nsteer launch FILE --host rpi`, this machine's build
+  arm64_qemu,      // the cross-built arm64 nsteer_nid_driver (<build>/rpi-arm64, env
+                   // NSTEER_RPI_BIN_DIR) under qemu-aarch64, started as the Pi's systemd unit does
+};
+
 // Runs the insertion and checks it with gtest assertions (GTEST_SKIP when network namespaces
-// cannot be created here): the cell_pc share ends by itself with exit code 0 and the targeting
-// error, the us_pc and rpi shares ran throughout and stop cleanly.
-void run_three_host_insertion(Discovery discovery);
+// cannot be created here, or the arm64 build / qemu-aarch64 is missing for PiShare::arm64_qemu):
+// the cell_pc share ends by itself with exit code 0 and the targeting error, the us_pc and rpi
+// shares ran throughout and stop cleanly.
+void run_three_host_insertion(Discovery discovery, PiShare pi = PiShare::native);
+
+// The ELF machine of an executable: 62 (x86-64), 183 (AArch64); -1 when it is not an ELF file.
+int elf_machine(const std::string& path);
 
 }  // namespace nsteer::testing

@@ -10,7 +10,9 @@ list(TRANSFORM mcap_sources PREPEND ${mcap_dir}/)
 add_library(nsteer_mcap_asan STATIC ${mcap_sources})
 target_include_directories(nsteer_mcap_asan PUBLIC ${mcap_dir}/include)
 target_link_libraries(nsteer_mcap_asan PRIVATE zstd::libzstd_shared)
-set(asan_flags -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+# -O1 after the build type's -O3: the sanitized copy only has to find bad reads, and at -O3
+# it was the slowest library of the build to compile.
+set(asan_flags -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -O1)
 target_compile_options(nsteer_mcap_asan PRIVATE ${NSTEER_WARNINGS} ${asan_flags})
 target_link_options(nsteer_mcap_asan PUBLIC -fsanitize=address,undefined)
 nsteer_add_test(mcap_corruption_asan_test SOURCES corruption_test.cpp DEPS nsteer_mcap_asan LABELS unit recording)

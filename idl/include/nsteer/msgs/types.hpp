@@ -42,7 +42,4 @@ const TypeInfo* find_type(std::string_view dds_name);
 // CDR codecs over the generated type supports, for SimExecutor round trips.
 const runtime::CodecRegistry& codecs();
 
-// Calls every generated register<File>Types() once, so type-agnostic readers can learn types.
-void register_type_objects();
-
 }  // namespace nsteer::msgs
