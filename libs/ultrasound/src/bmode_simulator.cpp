@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 
@@ -52,17 +53,11 @@ inline void lattice_complex(const Eigen::Vector3d& q, std::uint64_t seed, float&
   }
 }
 
-// Real value noise in [-1, 1] (trilinear of a hashed lattice).
-inline float value_noise(const Eigen::Vector3d& q, std::uint64_t seed) {
-  float re, im;
-  lattice_complex(q, seed, re, im);
-  return re;
-}
-
 constexpr std::uint64_t kHeterogeneitySalt = 0x5151'7a7a'0101'2323ULL;
 constexpr std::uint64_t kVesselSalt = 0x0bad'cafe'1234'5678ULL;
 
 }  // namespace
+
 
 TissueAppearance TissueAppearance::gelatin() { return TissueAppearance{}; }
 
@@ -129,6 +124,7 @@ BModeSimulator::BModeSimulator(SimulatorConfig config) : config_(std::move(confi
   config_.tissue.vessel_count = 0;
   fill_field(empty);
   config_.tissue = saved;
+  cache_valid_ = false;  // that field was not this tissue's
   convolve_psf();
   double sum = 0.0;
   for (int v = 0; v < rf_.rows; ++v) {
@@ -193,11 +189,103 @@ void BModeSimulator::place_vessels(const Eigen::Vector3d& p_tissue_target, doubl
   }
 }
 
+namespace {
+
+// Value noise with the 8 corner values of the last lattice cell kept: along a row of a field
+// sampled much finer than the lattice (heterogeneity: 3–4 mm cells, 0.25 mm pixels) most
+// samples fall in the cell of the previous one. The same sum as value_noise(), so the same value.
+struct CellCorners {
+  std::int64_t ix = std::numeric_limits<std::int64_t>::min(), iy = 0, iz = 0;
+  float a[8] = {};
+};
+
+inline float value_noise_cached(const Eigen::Vector3d& q, std::uint64_t seed, CellCorners& cell) {
+  const double fx = std::floor(q.x()), fy = std::floor(q.y()), fz = std::floor(q.z());
+  const auto ix = static_cast<std::int64_t>(fx), iy = static_cast<std::int64_t>(fy),
+             iz = static_cast<std::int64_t>(fz);
+  if (ix != cell.ix || iy != cell.iy || iz != cell.iz) {
+    cell.ix = ix, cell.iy = iy, cell.iz = iz;
+    for (int c = 0; c < 8; ++c) {
+      float b;
+      to_uniform2(lattice_hash(ix + (c & 1), iy + ((c >> 1) & 1), iz + ((c >> 2) & 1), seed), cell.a[c], b);
+    }
+  }
+  const auto tx = static_cast<float>(q.x() - fx), ty = static_cast<float>(q.y() - fy),
+             tz = static_cast<float>(q.z() - fz);
+  float re = 0.0f;
+  for (int c = 0; c < 8; ++c) {
+    const int dx = c & 1, dy = (c >> 1) & 1, dz = (c >> 2) & 1;
+    const float w = (dx ? tx : 1.0f - tx) * (dy ? ty : 1.0f - ty) * (dz ? tz : 1.0f - tz);
+    re += w * cell.a[c];
+  }
+  return re;
+}
+
+inline std::int64_t floor_div(std::int64_t a, std::int64_t b) {
+  const std::int64_t q = a / b;
+  return (a % b != 0 && ((a < 0) != (b < 0))) ? q - 1 : q;
+}
+
+}  // namespace
+
+void BModeSimulator::background_row(std::int64_t iu0, std::int64_t iv, int count, Sample* out) const {
+  const TissueAppearance& t = config_.tissue;
+  const double h = t.scatterer_spacing;
+  const bool heterogeneous = t.heterogeneity > 0.0;
+  const std::uint64_t het_seed = config_.seed ^ kHeterogeneitySalt;
+  CellCorners cell;
+  const Eigen::Vector3d row = origin_ + dv_ * static_cast<double>(iv);
+  for (int k = 0; k < count; ++k) {
+    const Eigen::Vector3d p = row + du_ * static_cast<double>(iu0 + k);
+    float re, im;
+    lattice_complex(p / h, config_.seed, re, im);
+    double e = 1.0;
+    if (heterogeneous) e *= 1.0 + t.heterogeneity * value_noise_cached(p / t.heterogeneity_scale, het_seed, cell);
+    for (const Vessel& vessel : vessels_) {
+      const Eigen::Vector3d d = p - vessel.p_tissue;
+      const double r = (d - d.dot(vessel.axis) * vessel.axis).norm();
+      if (r < vessel.radius) e *= t.vessel_echogenicity;
+    }
+    out[k] = Sample(re, im, static_cast<float>(std::sqrt(e)), static_cast<float>(e));
+  }
+}
+
+// Copies the frame's background (grid nodes iu0 + u, iv0 + v) from the tiles, computing the
+// tiles not cached yet.
+void BModeSimulator::assemble_from_tiles(std::int64_t iu0, std::int64_t iv0) {
+  const ImageGeometry& g = config_.geometry;
+  const std::int64_t tu_lo = floor_div(iu0, kTile), tu_hi = floor_div(iu0 + g.width - 1, kTile);
+  const std::int64_t tv_lo = floor_div(iv0, kTile), tv_hi = floor_div(iv0 + g.height - 1, kTile);
+  const auto needed = static_cast<std::size_t>((tu_hi - tu_lo + 1) * (tv_hi - tv_lo + 1));
+  if (tile_index_.size() + needed > std::max(kMaxTiles, needed)) tile_index_.clear();  // restart the cache
+  for (std::int64_t tv = tv_lo; tv <= tv_hi; ++tv) {
+    for (std::int64_t tu = tu_lo; tu <= tu_hi; ++tu) {
+      const std::uint64_t key = (static_cast<std::uint64_t>(tu) << 32) ^ static_cast<std::uint32_t>(tv);
+      auto [it, inserted] = tile_index_.try_emplace(key, tile_index_.size());
+      if (inserted) {
+        if (tiles_.size() < tile_index_.size()) tiles_.emplace_back(static_cast<std::size_t>(kTile * kTile));
+        Sample* tile = tiles_[it->second].data();
+        for (int r = 0; r < kTile; ++r) background_row(tu * kTile, tv * kTile + r, kTile, tile + r * kTile);
+        ++tiles_filled_;
+      }
+      const Sample* tile = tiles_[it->second].data();
+      // Overlap of this tile with the frame, in grid nodes.
+      const std::int64_t u_lo = std::max(iu0, tu * kTile), u_hi = std::min(iu0 + g.width, (tu + 1) * kTile);
+      const std::int64_t v_lo = std::max(iv0, tv * kTile), v_hi = std::min(iv0 + g.height, (tv + 1) * kTile);
+      for (std::int64_t iv = v_lo; iv < v_hi; ++iv) {
+        const Sample* src = tile + (iv - tv * kTile) * kTile + (u_lo - tu * kTile);
+        auto* dst = background_.ptr<Sample>(static_cast<int>(iv - iv0)) + (u_lo - iu0);
+        std::copy(src, src + (u_hi - u_lo), dst);
+      }
+    }
+  }
+}
+
 void BModeSimulator::fill_field(const Scene& scene) {
   const ImageGeometry& g = config_.geometry;
   field_.create(g.height, g.width, CV_32FC2);
+  background_.create(g.height, g.width, CV_32FC4);
   const TissueAppearance& t = config_.tissue;
-  const double h = t.scatterer_spacing;
   const Eigen::Matrix3d& R = scene.X_0_probe.linear();
   // Tissue frame = F0 translated by the phantom displacement.
   const Eigen::Vector3d du = R * Eigen::Vector3d(0.0, g.spacing_u, 0.0);
@@ -211,8 +299,13 @@ void BModeSimulator::fill_field(const Scene& scene) {
   const Eigen::Vector3d p_tissue_true_00 =
       scene.X_0_probe * g.pixel_to_probe(Eigen::Vector2d::Zero()) - scene.p_0_phantom;
   const double a_u = p_tissue_true_00.dot(du) / du.squaredNorm(), a_v = p_tissue_true_00.dot(dv) / dv.squaredNorm();
-  offset_u_ = std::ceil(a_u) - a_u;
-  offset_v_ = std::ceil(a_v) - a_v;
+  const double cu = std::ceil(a_u), cv_ = std::ceil(a_v);
+  offset_u_ = cu - a_u;
+  offset_v_ = cv_ - a_v;
+  const auto iu0 = static_cast<std::int64_t>(cu), iv0 = static_cast<std::int64_t>(cv_);
+  // Grid node (iu, iv) at origin + iu·du + iv·dv: origin is the plane's out-of-plane position in
+  // the tissue (in-plane motion leaves it unchanged up to rounding).
+  const Eigen::Vector3d origin = p_tissue_true_00 - a_u * du - a_v * dv;
   const Eigen::Vector3d p_tissue_00 = p_tissue_true_00 + offset_u_ * du + offset_v_ * dv;
   const bool has_target = scene.target_radius > 0.0;
   const Eigen::Vector3d p_tissue_target = scene.p_0_target - scene.p_0_phantom;
@@ -220,33 +313,56 @@ void BModeSimulator::fill_field(const Scene& scene) {
     place_vessels(has_target ? p_tissue_target : Eigen::Vector3d(p_tissue_00 + du * g.width / 2 + dv * g.height / 2),
                   scene.target_radius, du.normalized(), dv.normalized());
   }
+  // The same plane in the tissue as the cached tiles: 1 pm covers the rounding of in-plane motion.
+  constexpr double kSamePlane = 1e-12;  // m
+  const bool hit = cache_valid_ && du == cache_du_ && dv == cache_dv_ && (origin - cache_origin_).norm() <= kSamePlane;
+  du_ = du;
+  dv_ = dv;
+  if (hit) {
+    origin_ = cache_origin_;
+    assemble_from_tiles(iu0, iv0);
+  } else {
+    // A new plane (first frame, out-of-plane motion, probe moved): this frame directly, tiles
+    // from the next frame on if the plane stays.
+    origin_ = origin;
+    for (int v = 0; v < g.height; ++v) background_row(iu0, iv0 + v, g.width, background_.ptr<Sample>(v));
+    cache_valid_ = true;
+    cache_origin_ = origin;
+    cache_du_ = du;
+    cache_dv_ = dv;
+    tile_index_.clear();
+  }
+  for (int v = 0; v < g.height; ++v) {
+    const Sample* bg = background_.ptr<Sample>(v);
+    auto* row = field_.ptr<cv::Vec2f>(v);
+    for (int u = 0; u < g.width; ++u) row[u] = cv::Vec2f(bg[u][2] * bg[u][0], bg[u][2] * bg[u][1]);
+  }
+  if (!has_target) return;
+  // The target's sphere (soft edge) only where it can reach: its bounding box on the grid.
   const double R_t = scene.target_radius;
   const double edge = t.target_edge_width;
   const double outer2 = (R_t + edge) * (R_t + edge);
-  const bool heterogeneous = t.heterogeneity > 0.0;
-  const std::uint64_t het_seed = config_.seed ^ kHeterogeneitySalt;
-  for (int v = 0; v < g.height; ++v) {
+  const Eigen::Vector3d rel = p_tissue_target - origin_;
+  const double tu = rel.dot(du) / du.squaredNorm() - static_cast<double>(iu0);
+  const double tv = rel.dot(dv) / dv.squaredNorm() - static_cast<double>(iv0);
+  const double ru = (R_t + edge) / du.norm() + 1.0, rv = (R_t + edge) / dv.norm() + 1.0;
+  if (!(std::isfinite(tu) && std::isfinite(tv))) return;
+  const int u_lo = static_cast<int>(std::clamp(std::floor(tu - ru), 0.0, double(g.width)));
+  const int u_hi = static_cast<int>(std::clamp(std::ceil(tu + ru) + 1.0, 0.0, double(g.width)));
+  const int v_lo = static_cast<int>(std::clamp(std::floor(tv - rv), 0.0, double(g.height)));
+  const int v_hi = static_cast<int>(std::clamp(std::ceil(tv + rv) + 1.0, 0.0, double(g.height)));
+  for (int v = v_lo; v < v_hi; ++v) {
+    const Sample* bg = background_.ptr<Sample>(v);
     auto* row = field_.ptr<cv::Vec2f>(v);
-    for (int u = 0; u < g.width; ++u) {
-      const Eigen::Vector3d p = p_tissue_00 + du * u + dv * v;
-      float re, im;
-      lattice_complex(p / h, config_.seed, re, im);
-      double e = 1.0;
-      if (heterogeneous) e *= 1.0 + t.heterogeneity * value_noise(p / t.heterogeneity_scale, het_seed);
-      for (const Vessel& vessel : vessels_) {
-        const Eigen::Vector3d d = p - vessel.p_tissue;
-        const double r = (d - d.dot(vessel.axis) * vessel.axis).norm();
-        if (r < vessel.radius) e *= t.vessel_echogenicity;
-      }
-      if (has_target) {
-        const double d2 = (p - p_tissue_target).squaredNorm();
-        if (d2 < outer2) {
-          const double w = std::clamp((R_t - std::sqrt(d2)) / edge + 0.5, 0.0, 1.0);
-          e = e * (1.0 - w) + t.target_echogenicity * w;
-        }
-      }
+    const Eigen::Vector3d p_row = origin_ + dv * static_cast<double>(iv0 + v);
+    for (int u = u_lo; u < u_hi; ++u) {
+      const Eigen::Vector3d p = p_row + du * static_cast<double>(iu0 + u);
+      const double d2 = (p - p_tissue_target).squaredNorm();
+      if (d2 >= outer2) continue;
+      const double w = std::clamp((R_t - std::sqrt(d2)) / edge + 0.5, 0.0, 1.0);
+      const double e = static_cast<double>(bg[u][3]) * (1.0 - w) + t.target_echogenicity * w;
       const auto a = static_cast<float>(std::sqrt(e));
-      row[u] = cv::Vec2f(a * re, a * im);
+      row[u] = cv::Vec2f(a * bg[u][0], a * bg[u][1]);
     }
   }
 }

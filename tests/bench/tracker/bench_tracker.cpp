@@ -81,6 +81,31 @@ void BM_RenderFrame(benchmark::State& state) {
 }
 BENCHMARK(BM_RenderFrame)->Unit(benchmark::kMicrosecond);
 
+// The same frames in liver (heterogeneity and vessels), and with the tissue also drifting out of
+// the image plane (0.1 mm per frame along probe x), so that the background cache never holds
+// (every frame is a new plane in the tissue: the simulator's uncached path).
+void render_frames(benchmark::State& state, const TissueAppearance& tissue, bool drift) {
+  const Sequence& s = sequence();
+  SimulatorConfig cfg = s.cfg;
+  cfg.tissue = tissue;
+  BModeSimulator sim(cfg);
+  std::mt19937_64 rng(2);
+  cv::Mat image;
+  int k = 0;
+  const Eigen::Vector3d x_out = s.X_0_probe.linear().col(0);
+  for (auto _ : state) {
+    Scene scene = s.scene(0.11 * (k % 91));
+    if (drift) scene.p_0_phantom += 0.1e-3 * (k % 40) * x_out, scene.p_0_target += 0.1e-3 * (k % 40) * x_out;
+    ++k;
+    sim.render(scene, rng, image);
+    benchmark::DoNotOptimize(image.data);
+  }
+}
+void BM_RenderFrameLiver(benchmark::State& state) { render_frames(state, TissueAppearance::liver(), false); }
+void BM_RenderFrameLiverOutOfPlane(benchmark::State& state) { render_frames(state, TissueAppearance::liver(), true); }
+BENCHMARK(BM_RenderFrameLiver)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_RenderFrameLiverOutOfPlane)->Unit(benchmark::kMicrosecond);
+
 // The frames are replayed in order; at the end of the sequence the tracker is re-initialised
 // (outside the timing) so every pass tracks the same 91 frames.
 void BM_TrackFrame(benchmark::State& state) {

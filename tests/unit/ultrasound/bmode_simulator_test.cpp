@@ -11,6 +11,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "case1_scene.hpp"
+#include "reference_simulator.hpp"
 
 namespace nsteer::ultrasound {
 namespace {
@@ -211,6 +212,105 @@ TEST(BModeSimulator, LiverHasLowerTargetContrastAndDarkVessels) {
   EXPECT_GT(cv::countNonZero(dark_l < 60), 50);  // vessels
   EXPECT_EQ(TissueAppearance::preset("liver").name, "liver");
   EXPECT_THROW(TissueAppearance::preset("kidney"), std::invalid_argument);
+}
+
+// The background cache (tiles of the tissue-fixed field reused while the image plane stays at the
+// same place in the tissue) against the simulator before it, which samples every frame afresh
+// (tests/unit/ultrasound/reference_simulator.hpp). Both compute the same sums; only the rounding
+// of the grid positions (origin + i·du instead of corner + u·du) and of the cached echogenicity
+// (float) differ, so a grey level may flip by one where the log-compressed value sits at a
+// rounding boundary. Stated tolerance: no pixel differs by more than 1 grey level, at most 0.1 %
+// of the pixels differ at all; the mean absolute difference is below 0.002 grey levels.
+struct RenderDiff {
+  double max_abs = 0.0;
+  double differing = 0.0;  // share of pixels
+  double mean_abs = 0.0;
+};
+
+RenderDiff diff(const cv::Mat& a, const cv::Mat& b) {
+  cv::Mat d;
+  cv::absdiff(a, b, d);
+  RenderDiff r;
+  r.max_abs = cv::norm(d, cv::NORM_INF);
+  r.differing = static_cast<double>(cv::countNonZero(d)) / static_cast<double>(d.total());
+  r.mean_abs = cv::mean(d)[0];
+  return r;
+}
+
+template <class SceneFn>
+RenderDiff compare_sequence(const SimulatorConfig& cfg, int frames, SceneFn scene_at, BModeSimulator* keep = nullptr) {
+  BModeSimulator local(cfg);
+  BModeSimulator& sim = keep ? *keep : local;
+  testing::ReferenceSimulator reference(cfg);
+  std::mt19937_64 rng_a(21), rng_b(21);
+  cv::Mat a, b;
+  RenderDiff worst;
+  for (int k = 0; k < frames; ++k) {
+    const Scene s = scene_at(k * 0.11);
+    sim.render(s, rng_a, a);
+    reference.render(s, rng_b, b);
+    const RenderDiff d = diff(a, b);
+    worst.max_abs = std::max(worst.max_abs, d.max_abs);
+    worst.differing = std::max(worst.differing, d.differing);
+    worst.mean_abs = std::max(worst.mean_abs, d.mean_abs);
+  }
+  return worst;
+}
+
+void expect_within_tolerance(const RenderDiff& d, const char* what) {
+  EXPECT_LE(d.max_abs, 1.0) << what;
+  EXPECT_LE(d.differing, 1e-3) << what;
+  EXPECT_LE(d.mean_abs, 2e-3) << what;
+  std::printf("%s: max |diff| %.0f grey level(s), %.4f %% of the pixels differ (worst frame)\n", what, d.max_abs,
+              d.differing * 100.0);
+}
+
+TEST(BModeSimulator, CachedBackgroundRendersAsTheUncachedReference) {
+  for (const bool liver : {false, true}) {
+    Case1 c;
+    auto cfg = config_for(c);
+    cfg.tissue = liver ? TissueAppearance::liver() : TissueAppearance::gelatin();
+    // Case I motion (in plane: the cache is used) with the needle just above the target.
+    auto scene_at = [&](double t) {
+      Scene s = c.scene(t);
+      for (double y = 40e-3; y >= 0.0; y -= 0.5e-3)
+        s.needle_0.push_back(c.X_0_probe * Eigen::Vector3d(cfg.geometry.slice_x, y, 40e-3) + s.p_0_phantom);
+      return s;
+    };
+    BModeSimulator sim(cfg);
+    // Two breathing periods: the second one sees only tissue the first one cached.
+    const RenderDiff first = compare_sequence(cfg, 46, scene_at, &sim);
+    const std::uint64_t tiles = sim.tiles_computed();
+    const RenderDiff second = compare_sequence(cfg, 46, scene_at, &sim);
+    expect_within_tolerance(first, liver ? "liver, Case I motion" : "gelatin, Case I motion");
+    expect_within_tolerance(second, liver ? "liver, Case I motion, second period" : "gelatin, second period");
+    EXPECT_GT(tiles, 0u);                       // the cache was used (the first frame alone is direct)
+    EXPECT_LE(tiles, 20u * 20u);                // 15 × 7 mm of motion: a bounded set of tiles
+    EXPECT_EQ(sim.tiles_computed(), tiles);     // and the second period only reused them
+  }
+}
+
+// The plane moving in the tissue every frame (out-of-plane drift), and a probe not aligned with
+// F0: the cache misses (a new plane each frame) or the grid is oblique; the same tolerance.
+TEST(BModeSimulator, OutOfPlaneMotionAndObliqueProbeRenderAsTheReference) {
+  Case1 c;
+  auto cfg = config_for(c);
+  cfg.tissue = TissueAppearance::liver();
+  const Eigen::Vector3d x_out = c.X_0_probe.linear().col(0);
+  BModeSimulator drifting(cfg);
+  expect_within_tolerance(compare_sequence(cfg, 20, [&](double t) {
+                            Scene s = c.scene(t);
+                            s.p_0_phantom += 1e-3 * t * x_out;
+                            s.p_0_target += 1e-3 * t * x_out;
+                            return s;
+                          }, &drifting),
+                          "liver, drifting out of plane");
+  EXPECT_EQ(drifting.tiles_computed(), 0u);  // a new plane every frame: computed directly
+  Case1 oblique;
+  oblique.X_0_probe.linear() = (Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 2, 3).normalized()) * c.X_0_probe.linear());
+  auto ocfg = config_for(oblique);
+  ocfg.tissue = TissueAppearance::liver();
+  expect_within_tolerance(compare_sequence(ocfg, 20, [&](double t) { return oblique.scene(t); }), "liver, oblique probe");
 }
 
 TEST(BModeSimulator, BadConfigurationThrowsNamingTheField) {

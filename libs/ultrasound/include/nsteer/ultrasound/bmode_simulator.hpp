@@ -15,13 +15,18 @@
 // so that the mean background sits at background_db.
 //
 // The tissue frame is F0 translated by the phantom displacement: p_tissue = p_0 − p_0_phantom.
-// Hot path: render() allocates nothing after the first call at a given size.
+// Hot path: the tissue's own part of the field (scatterers × background echogenicity) lies on a
+// grid fixed in the tissue, so it is cached in tiles per whole-pixel position and reused while
+// the image plane stays at the same place in the tissue (in-plane motion, fixed probe); the
+// target, the needle, the PSF and the noise are applied every frame. render() allocates only
+// when the tissue brings a new tile into view (at most max_cached_tiles, then the cache restarts).
 #pragma once
 
 #include <cstdint>
 #include <random>
 #include <string>
 #include <string_view>
+#include <unordered_map>
 #include <vector>
 
 #include <Eigen/Geometry>
@@ -89,6 +94,9 @@ class BModeSimulator {
 
   const SimulatorConfig& config() const { return config_; }
 
+  // Background tiles computed so far (each a cache miss of kTile × kTile grid nodes): for tests.
+  std::uint64_t tiles_computed() const { return tiles_filled_; }
+
   // Radius (m) of the target's disc in the image for an out-of-plane offset d: sqrt(R² − d²), 0 if |d| ≥ R.
   static double slice_radius(double target_radius, double out_of_plane_offset);
 
@@ -98,7 +106,15 @@ class BModeSimulator {
     Eigen::Vector3d axis;      // unit
     double radius;
   };
+  // Background sample on the tissue-fixed grid: complex scatterer value, sqrt(echogenicity),
+  // echogenicity (a cache entry).
+  using Sample = cv::Vec4f;
+  static constexpr int kTile = 32;               // px, side of a cached tile
+  static constexpr std::size_t kMaxTiles = 256;  // 256 × 16 KiB: the cache restarts beyond that
   void fill_field(const Scene& scene);
+  // Background of `count` grid nodes (iu0 + k, iv), k < count, into out (grid origin origin_).
+  void background_row(std::int64_t iu0, std::int64_t iv, int count, Sample* out) const;
+  void assemble_from_tiles(std::int64_t iu0, std::int64_t iv0);
   void convolve_psf();
   void add_needle(const Scene& scene);
   void place_vessels(const Eigen::Vector3d& p_tissue_target, double target_radius, const Eigen::Vector3d& u_dir,
@@ -113,6 +129,16 @@ class BModeSimulator {
   cv::Mat rf_;     // CV_32FC2, RF at the pixels
   cv::Mat kernel_u_, kernel_v_;  // PSF kernels, shifted by the offsets
   double offset_u_ = 0.0, offset_v_ = 0.0;  // px, the field grid's offset from the pixels (fill_field)
+  // Grid node (iu, iv) lies at origin_ + iu·du_ + iv·dv_ in the tissue frame.
+  Eigen::Vector3d origin_ = Eigen::Vector3d::Zero(), du_ = Eigen::Vector3d::Zero(), dv_ = Eigen::Vector3d::Zero();
+  cv::Mat background_;  // CV_32FC4 (Sample), the frame's background before the target
+  // Tiles of the background keyed by tile (column, row) on the grid; valid for cache_origin_/du/dv.
+  bool cache_valid_ = false;
+  Eigen::Vector3d cache_origin_ = Eigen::Vector3d::Zero(), cache_du_ = Eigen::Vector3d::Zero(),
+                  cache_dv_ = Eigen::Vector3d::Zero();
+  std::unordered_map<std::uint64_t, std::size_t> tile_index_;
+  std::vector<std::vector<Sample>> tiles_;
+  std::uint64_t tiles_filled_ = 0;  // tiles computed since construction (cache misses)
 };
 
 }  // namespace nsteer::ultrasound
