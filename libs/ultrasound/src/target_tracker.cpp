@@ -53,6 +53,8 @@ std::string TrackerConfig::check() const {
   if (!(edge_window > 0.0)) s << "edge_window must be positive; ";
   if (!(edge_prior >= 0.0)) s << "edge_prior = " << edge_prior << " must be >= 0; ";
   if (!(presmooth_sigma >= 0.0)) s << "presmooth_sigma must be >= 0; ";
+  if (!std::isfinite(needle_margin)) s << "needle_margin must be finite; ";
+  if (!(needle_window > 0.0)) s << "needle_window = " << needle_window << " must be positive; ";
   if (!(min_step >= 0.0)) s << "min_step must be >= 0; ";
   if (!(detect_min_contrast > 0.0)) s << "detect_min_contrast must be positive; ";
   if (!(step_ratio > 0.0 && step_ratio <= 1.0)) s << "step_ratio must be in (0, 1]; ";
@@ -109,11 +111,15 @@ CircleFit TargetTracker::star(const cv::Mat& image, const ImageGeometry& g, cons
   const Eigen::Vector2d c_yz = g.pixel_to_plane(c_px);
   // Speckle suppression: smooth only the region the rays cover.
   const cv::Mat* src = &image;
+  const int hu = static_cast<int>(std::ceil(length / g.spacing_u)) + 3;
+  const int hv = static_cast<int>(std::ceil(length / g.spacing_v)) + 3;
+  const cv::Rect roi = cv::Rect(static_cast<int>(c_px.x()) - hu, static_cast<int>(c_px.y()) - hv, 2 * hu + 1, 2 * hv + 1) &
+                       cv::Rect(0, 0, image.cols, image.rows);
+  const bool mask_needle = config_.needle_margin >= 0.0 && needle_level_ > 0.0;
+  if (mask_needle) {
+    if (roi.area() > 0) lateral_mean(image, roi, g);
+  }
   if (config_.presmooth_sigma > 0.0) {
-    const int hu = static_cast<int>(std::ceil(length / g.spacing_u)) + 3;
-    const int hv = static_cast<int>(std::ceil(length / g.spacing_v)) + 3;
-    const cv::Rect roi = cv::Rect(static_cast<int>(c_px.x()) - hu, static_cast<int>(c_px.y()) - hv, 2 * hu + 1, 2 * hv + 1) &
-                         cv::Rect(0, 0, image.cols, image.rows);
     if (smooth_.size() != image.size()) smooth_.create(image.size(), CV_8UC1);
     if (roi.area() > 0) {
       cv::Mat dst = smooth_(roi);
@@ -128,6 +134,9 @@ CircleFit TargetTracker::star(const cv::Mat& image, const ImageGeometry& g, cons
   fit_ray_.clear();
   steps_.clear();
   rays_inside_ = 0;
+  rays_masked_ = 0;
+  // Needle samples nearer than this are ignored (a needle through the target's centre).
+  const int j_needle_from = std::max(0, j_lo - w);
   for (int i = 0; i < n_rays; ++i) {
     const double theta = 2.0 * std::numbers::pi * i / n_rays;
     const double cy = std::cos(theta), cz = std::sin(theta);
@@ -136,17 +145,22 @@ CircleFit TargetTracker::star(const cv::Mat& image, const ImageGeometry& g, cons
     result_.ray_end_px[iu] = c_px + Eigen::Vector2d(step_u, step_v) * (n - 1);
     result_.edge_found[iu] = false;
     result_.edge_inlier[iu] = false;
-    int valid = 0;
+    int valid = 0, needle_at = n;
     for (; valid < n; ++valid) {
       const double u = c_px.x() + step_u * valid, v = c_px.y() + step_v * valid;
       if (!(u >= 0.0 && v >= 0.0 && u <= image.cols - 1.0 && v <= image.rows - 1.0)) break;
       profile_[static_cast<std::size_t>(valid)] = bilinear(*src, u, v);
+      if (mask_needle && needle_at == n && valid >= j_needle_from && bilinear(lateral_, u, v) > needle_level_)
+        needle_at = valid;
     }
     cumsum_[0] = 0.0;
     for (int j = 0; j < valid; ++j) cumsum_[static_cast<std::size_t>(j) + 1] = cumsum_[static_cast<std::size_t>(j)] + profile_[static_cast<std::size_t>(j)];
     if (valid >= std::min(n, j_hi_band + w)) ++rays_inside_;
-    const int j_hi = std::min(j_hi_band, valid - w);
-    if (j_hi <= j_lo) continue;  // the band leaves the image
+    // The step's outside window must end before the needle's echo (otherwise the needle's far
+    // side, the strongest step on those rays, wins); a ray whose band the needle covers gives no edge.
+    const int j_hi = std::min({j_hi_band, valid - w, needle_at - w});
+    if (needle_at < n && needle_at - w <= j_lo) ++rays_masked_;
+    if (j_hi <= j_lo) continue;  // the band leaves the image or the needle covers it
     auto step_at = [&](int j) {
       const auto ju = static_cast<std::size_t>(j), wu = static_cast<std::size_t>(w);
       const double inside = (cumsum_[ju] - cumsum_[ju - wu]) * inv_w;
@@ -188,7 +202,9 @@ CircleFit TargetTracker::star(const cv::Mat& image, const ImageGeometry& g, cons
   }
   confidence = 0.0;
   if (fit.ok) {
-    const double support = static_cast<double>(fit.inliers) / n_rays;
+    // Rays the needle covered are no evidence either way (as long as half the rays are left).
+    const int seen = std::max(n_rays - rays_masked_, n_rays / 2);
+    const double support = std::min(1.0, static_cast<double>(fit.inliers) / seen);
     const double contrast =
         reference_step_ > 0.0 ? std::min(1.0, median_step / (config_.step_ratio * reference_step_)) : 1.0;
     confidence = std::clamp(support * contrast, 0.0, 1.0);
@@ -227,6 +243,39 @@ void TargetTracker::extract_template(const cv::Mat& image, const Eigen::Vector2d
   cv::getRectSubPix(image, cv::Size(2 * th + 1, 2 * th + 1),
                     cv::Point2f(static_cast<float>(c_px.x()), static_cast<float>(c_px.y())), template_);
   matcher_.set_template(template_);
+}
+
+// lateral_ over roi: the mean over needle_window along the row, centred on each pixel.
+void TargetTracker::lateral_mean(const cv::Mat& image, const cv::Rect& roi, const ImageGeometry& g) {
+  const int k = std::max(1, static_cast<int>(std::lround(config_.needle_window / g.spacing_u))) | 1;
+  if (lateral_.size() != image.size()) lateral_.create(image.size(), CV_8UC1);
+  cv::Mat dst = lateral_(roi);
+  cv::blur(image(roi), dst, cv::Size(k, 1), cv::Point(-1, -1), cv::BORDER_REPLICATE);
+}
+
+// The target's interior seen through the needle mask's lateral mean: its 99th percentile inside
+// 0.9 r, plus needle_margin, is the level above which a sample is taken for the needle's echo.
+// Measured on the initialising frame (the needle is not beside the target yet).
+void TargetTracker::measure_needle_level(const cv::Mat& image, const ImageGeometry& g, const Eigen::Vector2d& c_px,
+                                         double r) {
+  needle_level_ = 0.0;
+  if (config_.needle_margin < 0.0) return;
+  const double ru = 0.9 * r / g.spacing_u, rv = 0.9 * r / g.spacing_v;
+  const cv::Rect box = cv::Rect(static_cast<int>(std::floor(c_px.x() - ru)), static_cast<int>(std::floor(c_px.y() - rv)),
+                                static_cast<int>(2 * ru) + 3, static_cast<int>(2 * rv) + 3) &
+                       cv::Rect(0, 0, image.cols, image.rows);
+  if (box.area() <= 0) return;
+  lateral_mean(image, box, g);
+  interior_.clear();
+  for (int v = box.y; v < box.y + box.height; ++v)
+    for (int u = box.x; u < box.x + box.width; ++u) {
+      const double du = (u - c_px.x()) / ru, dv = (v - c_px.y()) / rv;
+      if (du * du + dv * dv <= 1.0) interior_.push_back(lateral_.at<std::uint8_t>(v, u));
+    }
+  if (interior_.size() < 8) return;
+  const auto k = static_cast<std::ptrdiff_t>(interior_.size() * 99 / 100);
+  std::nth_element(interior_.begin(), interior_.begin() + k, interior_.end());
+  needle_level_ = interior_[static_cast<std::size_t>(k)] + config_.needle_margin;
 }
 
 void TargetTracker::fill_position(const ImageGeometry& g) {
@@ -382,6 +431,7 @@ const TrackResult& TargetTracker::track(const cv::Mat& image, const ImageGeometr
     fit = star(image, g, c, r, /*use_prior=*/false, confidence, median_step);
     if (fit.ok && median_step > 0.0) {
       reference_step_ = median_step;
+      measure_needle_level(image, g, g.plane_to_pixel(fit.center), fit.radius);
       fit = star(image, g, c, r, /*use_prior=*/false, confidence, median_step);
     }
   }

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <random>
 #include <stdexcept>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -105,11 +106,24 @@ TEST(TargetTrackerAccuracy, InitialisationByDetectionTracksAsWell) {
   EXPECT_LE(s.mean_error, 0.3e-3);
 }
 
+// The needle echo (and its reverberation tail, towards the target) 1.0 / 1.5 mm above the
+// target's edge, entering at 5 mm/s. The tracker masks it (TrackerConfig::needle_margin): on a
+// ray, samples brighter in their lateral mean than the target's brightest interior (measured at
+// initialisation) are the needle's, and the edge search stops before them.
 TEST(TargetTrackerAccuracy, NeedleEchoPassingBesideTheTarget) {
-  // Default config (edge prior 0.25 on), gelatin then liver (its speckle seed 1: the harder one).
-  for (const bool liver : {false, true})
+  struct Case {
+    bool liver;
+    std::uint64_t seed;
+    double bound;  // m, max error while the echo lies beside the target
+  };
+  // Default config. Liver seed 1 is the hard realisation (0.70 mm mean without the needle, a
+  // constant appearance bias): 1.06 / 0.96 mm measured, above the issue's 1 mm; bounded at what
+  // it achieves so that a regression fails. Seeds 2 and 3 and gelatin meet 1 mm.
+  for (const Case cs : {Case{false, 1, 0.5e-3}, Case{true, 1, 1.15e-3}, Case{true, 2, 1.0e-3}, Case{true, 3, 1.0e-3}})
   for (double gap : {1.0e-3, 1.5e-3}) {  // from the target's edge, above it (tail towards the target)
+    const bool liver = cs.liver;
     Rig rig(liver ? TissueAppearance::liver() : TissueAppearance::gelatin());
+    rig.sim_cfg.seed = cs.seed;
     const ImageGeometry& g = rig.sim_cfg.geometry;
     const double depth = rig.c.p_probe_target.z() - rig.c.radius - gap;
     // The needle enters from the right (probe +y) at 5 mm/s, embedded in the tissue (moves with it).
@@ -125,7 +139,8 @@ TEST(TargetTrackerAccuracy, NeedleEchoPassingBesideTheTarget) {
     };
     // Frames in which the echo lies beside the target: the tip (tissue frame) past the target's far edge.
     auto beside = [&](double t) { return tip_y(t) <= rig.c.p_probe_target.y() + rig.c.radius; };
-    double sum[2] = {0, 0}, max_beside = 0.0;
+    double sum[2] = {0, 0}, max_beside = 0.0, max_beside_without = 0.0, max_added = 0.0;
+    std::vector<double> without(kFrames, 0.0);
     int n_beside = 0, invalid = 0;
     for (int with_needle = 0; with_needle < 2; ++with_needle) {
       BModeSimulator sim(rig.sim_cfg);
@@ -143,20 +158,25 @@ TEST(TargetTrackerAccuracy, NeedleEchoPassingBesideTheTarget) {
         }
         const double e = (r.p_probe - rig.c.p_probe_true(t)).norm();
         sum[with_needle] += e;
-        if (with_needle && beside(t)) max_beside = std::max(max_beside, e), ++n_beside;
+        if (!with_needle) without[static_cast<std::size_t>(k)] = e;
+        if (!with_needle && beside(t)) max_beside_without = std::max(max_beside_without, e);
+        if (with_needle && beside(t)) {
+          max_beside = std::max(max_beside, e), ++n_beside;
+          max_added = std::max(max_added, e - without[static_cast<std::size_t>(k)]);
+        }
       }
     }
-    EXPECT_EQ(invalid, 0) << "gap " << gap;
+    const char* what = liver ? "liver" : "gelatin";
+    EXPECT_EQ(invalid, 0) << what << " seed " << cs.seed << ", gap " << gap;
     EXPECT_GT(n_beside, 30);
-    // The issue asks for ≤ 1 mm. Gelatin: met (0.24 / 0.23 mm measured). Liver: NOT MET, 1.96 /
-    // 1.85 mm (this speckle realisation already gives 0.70 mm mean without the needle; the
-    // needle echo, ~16× brighter than the ×6 target, wins on the rays that meet it); the bound
-    // is what it achieves, so that a regression fails. See libs/ultrasound/README.md.
-    EXPECT_LE(max_beside, liver ? 2.2e-3 : 0.5e-3) << (liver ? "liver" : "gelatin") << ", gap " << gap;
-    // Second reference: the same speckle without the needle.
-    EXPECT_LE(sum[1] / kFrames, sum[0] / kFrames + (liver ? 0.5e-3 : 0.1e-3)) << "gap " << gap;
-    std::printf("%s, needle gap %.1f mm: mean %.3f mm (%.3f without needle), max beside %.3f mm over %d frames\n",
-                liver ? "liver" : "gelatin", gap * 1e3, sum[1] / kFrames * 1e3, sum[0] / kFrames * 1e3, max_beside * 1e3, n_beside);
+    EXPECT_LE(max_beside, cs.bound) << what << " seed " << cs.seed << ", gap " << gap;
+    // Second reference: the same speckle without the needle, frame by frame.
+    EXPECT_LE(max_added, 0.45e-3) << what << " seed " << cs.seed << ", gap " << gap;
+    EXPECT_LE(sum[1] / kFrames, sum[0] / kFrames + 0.1e-3) << what << " seed " << cs.seed << ", gap " << gap;
+    std::printf("%s seed %d, needle gap %.1f mm: mean %.3f mm (%.3f without needle), max beside %.3f mm "
+                "(%.3f without needle; at most %.3f mm added by it) over %d frames\n",
+                what, static_cast<int>(cs.seed), gap * 1e3, sum[1] / kFrames * 1e3, sum[0] / kFrames * 1e3,
+                max_beside * 1e3, max_beside_without * 1e3, max_added * 1e3, n_beside);
   }
 }
 

@@ -54,6 +54,11 @@ struct TrackerConfig {
   double edge_window = 0.5e-3;      // m, half width w of the step filter
   double edge_prior = 0.25;         // σ of the edge prior around the tracked radius, × r (0: off)
   double presmooth_sigma = 0.5e-3;  // m, Gaussian smoothing of the rays' region before sampling (0: none)
+  // Needle echo mask: a ray sample whose mean over needle_window along the rows (the needle lies
+  // along them) exceeds the target's brightest interior so averaged (measured at initialisation)
+  // by needle_margin grey levels is the needle's; the ray's edge search stops before it.
+  double needle_margin = 8.0;       // grey levels (< 0: no mask)
+  double needle_window = 3e-3;      // m, lateral averaging length
   double min_step = 4.0;            // grey levels, weakest accepted edge
   double detect_min_contrast = 25.0; // grey levels, disc-minus-annulus contrast a detection needs
   double step_ratio = 0.5;          // confidence reaches 1 at this fraction of the reference step
@@ -143,11 +148,17 @@ class TargetTracker {
   double reference_step_ = 0.0;      // grey levels
   int below_ = 0;
   int rays_inside_ = 0;               // rays of the last star() whose band lies inside the image
+  int rays_masked_ = 0;               // rays of the last star() whose band the needle echo covered
+  double needle_level_ = 0.0;         // grey, lateral mean above which a sample is the needle (0: none yet)
+  void lateral_mean(const cv::Mat& image, const cv::Rect& roi, const ImageGeometry& g);
+  void measure_needle_level(const cv::Mat& image, const ImageGeometry& g, const Eigen::Vector2d& c_px, double r);
   int search_margin_px_ = 10;
   cv::Mat template_;                 // CV_8UC1
   detail::NccMatcher matcher_;       // NCC of template_ (TM_CCOEFF_NORMED)
   cv::Mat ncc_map_;                  // CV_32F
   cv::Mat smooth_;                   // CV_8UC1, smoothed around the rays
+  cv::Mat lateral_;                  // CV_8UC1, lateral means around the rays (needle mask)
+  std::vector<std::uint8_t> interior_;  // lateral means inside the target (needle_level_)
   TrackResult result_;
   std::vector<Eigen::Vector2d> edge_yz_;  // metric edge points for the fit
   std::vector<bool> fit_inlier_;
