@@ -115,10 +115,8 @@ CircleFit TargetTracker::star(const cv::Mat& image, const ImageGeometry& g, cons
   const int hv = static_cast<int>(std::ceil(length / g.spacing_v)) + 3;
   const cv::Rect roi = cv::Rect(static_cast<int>(c_px.x()) - hu, static_cast<int>(c_px.y()) - hv, 2 * hu + 1, 2 * hv + 1) &
                        cv::Rect(0, 0, image.cols, image.rows);
-  const bool mask_needle = config_.needle_margin >= 0.0 && needle_level_ > 0.0;
-  if (mask_needle) {
-    if (roi.area() > 0) lateral_mean(image, roi, g);
-  }
+  const bool mask_needle = config_.needle_margin >= 0.0 && needle_level_ > 0.0 && roi.area() > 0;
+  if (mask_needle) lateral_sums(image, roi, g);
   if (config_.presmooth_sigma > 0.0) {
     if (smooth_.size() != image.size()) smooth_.create(image.size(), CV_8UC1);
     if (roi.area() > 0) {
@@ -150,8 +148,11 @@ CircleFit TargetTracker::star(const cv::Mat& image, const ImageGeometry& g, cons
       const double u = c_px.x() + step_u * valid, v = c_px.y() + step_v * valid;
       if (!(u >= 0.0 && v >= 0.0 && u <= image.cols - 1.0 && v <= image.rows - 1.0)) break;
       profile_[static_cast<std::size_t>(valid)] = bilinear(*src, u, v);
-      if (mask_needle && needle_at == n && valid >= j_needle_from && bilinear(lateral_, u, v) > needle_level_)
-        needle_at = valid;
+      if (mask_needle && needle_at == n && valid >= j_needle_from) {
+        int sum = 0, count = 1;
+        lateral_window(static_cast<int>(u + 0.5), static_cast<int>(v + 0.5), image.cols, sum, count);
+        if (sum > needle_level_ * count) needle_at = valid;
+      }
     }
     cumsum_[0] = 0.0;
     for (int j = 0; j < valid; ++j) cumsum_[static_cast<std::size_t>(j) + 1] = cumsum_[static_cast<std::size_t>(j)] + profile_[static_cast<std::size_t>(j)];
@@ -245,12 +246,29 @@ void TargetTracker::extract_template(const cv::Mat& image, const Eigen::Vector2d
   matcher_.set_template(template_);
 }
 
-// lateral_ over roi: the mean over needle_window along the row, centred on each pixel.
-void TargetTracker::lateral_mean(const cv::Mat& image, const cv::Rect& roi, const ImageGeometry& g) {
-  const int k = std::max(1, static_cast<int>(std::lround(config_.needle_window / g.spacing_u))) | 1;
-  if (lateral_.size() != image.size()) lateral_.create(image.size(), CV_8UC1);
-  cv::Mat dst = lateral_(roi);
-  cv::blur(image(roi), dst, cv::Size(k, 1), cv::Point(-1, -1), cv::BORDER_REPLICATE);
+// Running row sums of the image over roi (with the needle window's margin, clipped to the
+// image): lateral_(v, x − lateral_u0_) = Σ image(v, lateral_u0_ .. x − 1). No filter set-up, and
+// a sample's lateral mean is then one difference.
+void TargetTracker::lateral_sums(const cv::Mat& image, const cv::Rect& roi, const ImageGeometry& g) {
+  lateral_half_ = std::max(0, static_cast<int>(std::lround(0.5 * config_.needle_window / g.spacing_u)));
+  lateral_u0_ = std::max(0, roi.x - lateral_half_);
+  const int u1 = std::min(image.cols, roi.x + roi.width + lateral_half_ + 1);
+  if (lateral_.rows != image.rows || lateral_.cols != image.cols + 1) lateral_.create(image.rows, image.cols + 1, CV_32S);
+  for (int v = roi.y; v < roi.y + roi.height; ++v) {
+    const std::uint8_t* src = image.ptr<std::uint8_t>(v);
+    int* dst = lateral_.ptr<int>(v);
+    int sum = 0;
+    dst[0] = 0;
+    for (int u = lateral_u0_; u < u1; ++u) dst[u - lateral_u0_ + 1] = (sum += src[u]);
+  }
+}
+
+// Sum and count of the lateral window at pixel (u, v) of the last lateral_sums() region.
+inline void TargetTracker::lateral_window(int u, int v, int cols, int& sum, int& count) const {
+  const int lo = std::max(0, u - lateral_half_), hi = std::min(cols, u + lateral_half_ + 1);
+  const int* row = lateral_.ptr<int>(v);
+  sum = row[hi - lateral_u0_] - row[lo - lateral_u0_];
+  count = hi - lo;
 }
 
 // The target's interior seen through the needle mask's lateral mean: its 99th percentile inside
@@ -265,12 +283,15 @@ void TargetTracker::measure_needle_level(const cv::Mat& image, const ImageGeomet
                                 static_cast<int>(2 * ru) + 3, static_cast<int>(2 * rv) + 3) &
                        cv::Rect(0, 0, image.cols, image.rows);
   if (box.area() <= 0) return;
-  lateral_mean(image, box, g);
+  lateral_sums(image, box, g);
   interior_.clear();
   for (int v = box.y; v < box.y + box.height; ++v)
     for (int u = box.x; u < box.x + box.width; ++u) {
       const double du = (u - c_px.x()) / ru, dv = (v - c_px.y()) / rv;
-      if (du * du + dv * dv <= 1.0) interior_.push_back(lateral_.at<std::uint8_t>(v, u));
+      if (du * du + dv * dv > 1.0) continue;
+      int sum = 0, count = 1;
+      lateral_window(u, v, image.cols, sum, count);
+      interior_.push_back(static_cast<float>(sum) / static_cast<float>(count));
     }
   if (interior_.size() < 8) return;
   const auto k = static_cast<std::ptrdiff_t>(interior_.size() * 99 / 100);

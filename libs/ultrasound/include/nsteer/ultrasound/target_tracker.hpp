@@ -150,15 +150,17 @@ class TargetTracker {
   int rays_inside_ = 0;               // rays of the last star() whose band lies inside the image
   int rays_masked_ = 0;               // rays of the last star() whose band the needle echo covered
   double needle_level_ = 0.0;         // grey, lateral mean above which a sample is the needle (0: none yet)
-  void lateral_mean(const cv::Mat& image, const cv::Rect& roi, const ImageGeometry& g);
+  void lateral_sums(const cv::Mat& image, const cv::Rect& roi, const ImageGeometry& g);
+  void lateral_window(int u, int v, int cols, int& sum, int& count) const;
   void measure_needle_level(const cv::Mat& image, const ImageGeometry& g, const Eigen::Vector2d& c_px, double r);
   int search_margin_px_ = 10;
   cv::Mat template_;                 // CV_8UC1
   detail::NccMatcher matcher_;       // NCC of template_ (TM_CCOEFF_NORMED)
   cv::Mat ncc_map_;                  // CV_32F
   cv::Mat smooth_;                   // CV_8UC1, smoothed around the rays
-  cv::Mat lateral_;                  // CV_8UC1, lateral means around the rays (needle mask)
-  std::vector<std::uint8_t> interior_;  // lateral means inside the target (needle_level_)
+  cv::Mat lateral_;                  // CV_32S, running row sums around the rays (needle mask)
+  int lateral_u0_ = 0, lateral_half_ = 0;  // first column of those sums, half window (px)
+  std::vector<float> interior_;      // lateral means inside the target (needle_level_)
   TrackResult result_;
   std::vector<Eigen::Vector2d> edge_yz_;  // metric edge points for the fit
   std::vector<bool> fit_inlier_;
