@@ -12,11 +12,15 @@
 //      in detect(), where r is not yet a measured radius). The prior keeps a needle echo beside
 //      the target from winning on the rays that meet it. It is centred on the template match, so
 //      it relies on that match being within ~edge_prior·r of the target (libs/ultrasound/README.md).
-//      An edge needs S ≥ min_step grey levels.
+//      An edge needs S ≥ min_step grey levels. Needle mask (needle_margin ≥ 0): a ray sample
+//      beyond band_min·r − w whose mean over needle_window along the row exceeds the target's
+//      interior (99th percentile at initialisation) + needle_margin is the needle's echo; the
+//      step's outside window must end before it, and rays it covers are left out of the support.
 //   4. CIRCLE_FITTING: robust least squares (circle_fit.hpp) in metric in-plane coordinates
 //      (anisotropic pixels are handled), giving the new c, r.
 //   5. EXTRACT_PIXEL_PATCH at the new centre (sub-pixel, bilinear) → new template.
-// Confidence = (inliers / N) · min(1, median inlier step / (step_ratio · reference step)),
+// Confidence = (inliers / N') · min(1, median inlier step / (step_ratio · reference step)),
+// N' = N minus the rays the needle covered (at least N/2),
 // the reference step being the median step at initialisation. A frame with confidence below
 // confidence_min (or an implausible radius, or NCC below ncc_min) counts as low; after
 // lost_after low frames in a row the tracker is lost: valid = false and no position is
