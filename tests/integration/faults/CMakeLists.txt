@@ -39,6 +39,22 @@ foreach(case SteeringControllerStoppedDriversStopByThemselves TargetTrackerKille
                        ENVIRONMENT "NSTEER_BIN_DIR=${CMAKE_BINARY_DIR}/bin;NSTEER_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
 endforeach()
 
+# Several faults per started system (dds_fault_group.hpp): one ctest test per group.
+add_executable(dds_fault_groups_test dds_fault_groups_test.cpp)
+target_link_libraries(dds_fault_groups_test PRIVATE nsteer::test_support nsteer::msgs yaml-cpp nsteer_test_main)
+_nsteer_common(dds_fault_groups_test)
+add_dependencies(dds_fault_groups_test nsteer)
+foreach(c sim_world phantom_motion robot_driver nid_driver em_tracker ft_sensor us_imager target_tracker
+          needle_estimator steering_controller)
+  add_dependencies(dds_fault_groups_test nsteer_${c})
+endforeach()
+foreach(group FrozenSensorsEstimatorAndTracker KilledSensorsAndNidDriver)
+  add_test(NAME dds_fault_group_${group} COMMAND dds_fault_groups_test --gtest_filter=DdsFaultGroups.${group})
+  set_tests_properties(dds_fault_group_${group} PROPERTIES LABELS "integration;safety" TIMEOUT 120 RUN_SERIAL ON
+                       SKIP_RETURN_CODE 77
+                       ENVIRONMENT "NSTEER_BIN_DIR=${CMAKE_BINARY_DIR}/bin;NSTEER_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
+endforeach()
+
 # Soak in virtual time: bin/nsteer_soak (a tool, not run by ctest; usage in soak.cpp).
 nsteer_add_executable(nsteer_soak
   SOURCES soak.cpp ${_cli}/src/closed_loop.cpp ${_cli}/src/experiment.cpp ${_cli}/src/command.cpp

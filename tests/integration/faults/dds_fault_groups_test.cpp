@@ -1,0 +1,157 @@
+// Faults over DDS processes, several per started system (issue 9 item 4; dds_fault_group.hpp).
+// Each fault is injected 0.7 s into an INSERT; the controller must reach the phase of the
+// virtual-time faults_test with the same reason, and — the issue's goal — the controller's
+// reaction and the needle's stop must come within 100 ms of the fault becoming detectable
+// (the newest stamp of the input that goes stale + its age limit). Between faults the victim is
+// resumed (SIGCONT) or restarted (after SIGKILL) and the system re-armed with RESET + START.
+#include "dds_fault_group.hpp"
+
+#include <nsteer/msgs/names.hpp>
+
+namespace nsteer::testing {
+namespace {
+
+using namespace std::chrono_literals;
+using nsteer::control::Phase;
+
+// The issue's goal: reaction within 100 ms of detectability.
+constexpr double kGoalMs = 100.0;
+
+#define START_GROUP_OR_SKIP(g)                                                                        \
+  do {                                                                                                \
+    if (!(g).start()) {                                                                               \
+      if ((g).all_starts_crashed())                                                                   \
+        GTEST_SKIP() << "Fast DDS crashed a process at start-up in each of 3 starts (dmesg: libfastrtps " \
+                        "TypeIdentifier::_d)";                                                        \
+      FAIL() << "no INSERT\n" << (g).logs();                                                          \
+    }                                                                                                 \
+  } while (0)
+
+struct StaleInput {
+  std::string topic;  // the controller input that goes stale
+  double max_age_s;   // its age limit in sim_gelatin.yaml (or the controller's default)
+};
+
+// One fault: `sig` to `process` 0.7 s into INSERT; the controller goes to `phase` naming
+// `input.topic` stale; controller reaction and needle stop within kGoalMs of detectability.
+// Returns the phase's status (for follow-up checks).
+template <class Input>
+std::optional<FaultGroup::Status> inject(FaultGroup& g, const std::string& process, int sig, Phase phase,
+                                         const StaleInput& input, bool needle_observable = true) {
+  const std::string what = std::string(sig == SIGKILL ? "SIGKILL " : "SIGSTOP ") + process;
+  std::this_thread::sleep_for(700ms);
+  g.signal(process, sig);
+  const auto s = g.phase(phase, std::chrono::milliseconds(static_cast<int>(input.max_age_s * 1000) + 3000));
+  if (!s) {
+    ADD_FAILURE() << what << ": no " << nsteer::msgs::phase_name(phase) << " after the signal\n" << g.logs();
+    return s;
+  }
+  EXPECT_TRUE(contains(s->reason(), input.topic + " stale")) << what << ": " << s->reason();
+  const auto last = g.last_stamp<Input>(input.topic, s->stamp());
+  if (!last) {
+    ADD_FAILURE() << what << ": the probe saw no " << input.topic;
+    return s;
+  }
+  const std::int64_t detectable = *last + static_cast<std::int64_t>(input.max_age_s * 1e9);
+  const double reaction = g.ms_after(detectable, s->stamp());
+  std::printf("%s: %s %+.1f ms after the signal, %+.1f ms after detectability (%s)\n", what.c_str(),
+              std::string(nsteer::msgs::phase_name(phase)).c_str(), g.ms_after(g.t_signal(), s->stamp()), reaction,
+              s->reason().c_str());
+  EXPECT_GE(reaction, 0.0) << what << ": reacted before the input could be stale";
+  EXPECT_LE(reaction, kGoalMs) << what;
+  if (needle_observable) {
+    const auto rest = g.needle_at_rest(s->stamp(), 2s);
+    if (!rest) {
+      ADD_FAILURE() << what << ": the needle never stopped\n" << g.logs();
+    } else {
+      std::printf("%s: needle at rest %+.1f ms after detectability\n", what.c_str(), g.ms_after(detectable, rest->stamp()));
+      EXPECT_LE(g.ms_after(detectable, rest->stamp()), kGoalMs) << what;
+    }
+  }
+  return s;
+}
+
+// The arm at rest 0.3 s after the controller's stop (it follows the controller's zero twist).
+void expect_arm_at_rest(FaultGroup& g, std::int64_t after, const std::string& what) {
+  const auto arm = g.probe().wait_for<nsteer::actuation::RobotState>(
+      "actuation/robot_state", runtime::Qos::state,
+      [after](const nsteer::actuation::RobotState& s) { return s.stamp() > after + 300'000'000; }, 3s);
+  ASSERT_TRUE(arm) << what;
+  EXPECT_LT(std::hypot(arm->v_0_tcp().x(), arm->v_0_tcp().y(), arm->v_0_tcp().z()), 1e-5) << what;
+}
+
+// Frozen, then resumed: ft_sensor, em_tracker, needle_estimator, then target_tracker (last:
+// the tracking-lost ladder ends in RETRACT).
+TEST(DdsFaultGroups, FrozenSensorsEstimatorAndTracker) {
+  FaultGroup g({{"ft", "nsteer_ft_sensor"},
+                {"em", "nsteer_em_tracker"},
+                {"estimator", "nsteer_needle_estimator"},
+                {"tracker", "nsteer_target_tracker"}},
+               "frozen");
+  START_GROUP_OR_SKIP(g);
+  const auto t0 = std::chrono::steady_clock::now();
+
+  auto stop = inject<nsteer::sensing::Wrench>(g, "ft", SIGSTOP, Phase::PHASE_STOP, {"sensing/wrench", 0.15});
+  ASSERT_TRUE(stop);
+  expect_arm_at_rest(g, stop->stamp(), "SIGSTOP ft_sensor");
+  g.signal("ft", SIGCONT);
+  ASSERT_TRUE(g.insert()) << "no INSERT after SIGCONT ft_sensor\n" << g.logs();
+
+  stop = inject<nsteer::estimation::NeedleEstimate>(g, "em", SIGSTOP, Phase::PHASE_STOP, {"estimation/needle", 0.5});
+  ASSERT_TRUE(stop);
+  g.signal("em", SIGCONT);
+  ASSERT_TRUE(g.insert()) << "no INSERT after SIGCONT em_tracker\n" << g.logs();
+
+  stop = inject<nsteer::estimation::NeedleEstimate>(g, "estimator", SIGSTOP, Phase::PHASE_STOP,
+                                                    {"estimation/needle", 0.5});
+  ASSERT_TRUE(stop);
+  EXPECT_FALSE(g.phase(Phase::PHASE_RETRACT, 500ms).has_value()) << "a stale estimate must not retract";
+  g.signal("estimator", SIGCONT);
+  ASSERT_TRUE(g.insert()) << "no INSERT after SIGCONT needle_estimator\n" << g.logs();
+
+  // Tracking lost (target_max_age_s 1 s) → HOLD, then RETRACT after tracking_lost_timeout_s (1 s).
+  // HOLD keeps the motion compensation on: the NID may still move with the tissue, so only the
+  // controller's reaction is timed.
+  const auto hold = inject<nsteer::imaging::Target>(g, "tracker", SIGSTOP, Phase::PHASE_HOLD, {"imaging/target", 1.0},
+                                                    /*needle_observable=*/false);
+  ASSERT_TRUE(hold);
+  const auto retract = g.phase(Phase::PHASE_RETRACT, 3s);
+  ASSERT_TRUE(retract) << g.logs();
+  const double held_ms = g.ms_after(hold->stamp(), retract->stamp());
+  std::printf("SIGSTOP target_tracker: RETRACT %.1f ms after HOLD (tracking_lost_timeout_s 1 s)\n", held_ms);
+  EXPECT_GE(held_ms, 1000.0 - 20.0);
+  EXPECT_LE(held_ms, 1000.0 + kGoalMs);
+  std::printf("group wall time after start-up: %.1f s\n",
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+}
+
+// Killed: em_tracker and ft_sensor (each restarted, then the system re-armed), then nid_driver
+// (last: a restarted simulated NID would start again at insertion 0).
+TEST(DdsFaultGroups, KilledSensorsAndNidDriver) {
+  FaultGroup g({{"em", "nsteer_em_tracker"}, {"ft", "nsteer_ft_sensor"}, {"nid", "nsteer_nid_driver"}}, "killed");
+  START_GROUP_OR_SKIP(g);
+  const auto t0 = std::chrono::steady_clock::now();
+
+  auto stop = inject<nsteer::estimation::NeedleEstimate>(g, "em", SIGKILL, Phase::PHASE_STOP, {"estimation/needle", 0.5});
+  ASSERT_TRUE(stop);
+  expect_arm_at_rest(g, stop->stamp(), "SIGKILL em_tracker");
+  ASSERT_TRUE(g.restart("em"));
+  ASSERT_TRUE(g.insert()) << "no INSERT after restarting em_tracker\n" << g.logs();
+
+  stop = inject<nsteer::sensing::Wrench>(g, "ft", SIGKILL, Phase::PHASE_STOP, {"sensing/wrench", 0.15});
+  ASSERT_TRUE(stop);
+  expect_arm_at_rest(g, stop->stamp(), "SIGKILL ft_sensor");
+  ASSERT_TRUE(g.restart("ft"));
+  ASSERT_TRUE(g.insert()) << "no INSERT after restarting ft_sensor\n" << g.logs();
+
+  // The NID is gone with its process: no NID state to see the needle stop on; the arm stops.
+  stop = inject<nsteer::actuation::NidState>(g, "nid", SIGKILL, Phase::PHASE_STOP, {"actuation/nid_state", 0.15},
+                                             /*needle_observable=*/false);
+  ASSERT_TRUE(stop);
+  expect_arm_at_rest(g, stop->stamp(), "SIGKILL nid_driver");
+  std::printf("group wall time after start-up: %.1f s\n",
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+}
+
+}  // namespace
+}  // namespace nsteer::testing
