@@ -240,7 +240,14 @@ void NidDriverNode::tick() {
     } else {
       limit_reported_ = false;
     }
-    backend_->drive(now, v, out.v[1]);
+    // The backend stops the motors by itself at this time unless the next tick renews the drive:
+    // the command's end plus the ramp the watchdog would run (when ramping: the ramp's end), so
+    // a healthy node is never pre-empted and a held-up one cannot leave the NID running longer
+    // than the watchdog allows.
+    const runtime::Nanos until = out.mode == devices::CommandWatchdog<2>::Mode::command
+                                     ? out.until + runtime::from_seconds(params_.stop_time)
+                                     : out.until;
+    backend_->drive(now, v, out.v[1], until);
     moving_ = true;
   } else if (moving_) {
     backend_->stop(now);

@@ -2,12 +2,6 @@
 
 namespace nsteer::nid_driver {
 
-namespace {
-// A drive() call holds until the next one; the node calls it every tick, so a command that is
-// not renewed (node stopped, executor paused) runs out after this long.
-constexpr runtime::Nanos kDriveValidity = 100'000'000;  // ns
-}  // namespace
-
 SimNidBackend::SimNidBackend(const sim::NidLimits& limits) : nid_(0.0, 0.0, limits) {}
 
 void SimNidBackend::start(runtime::Nanos now) {
@@ -27,9 +21,11 @@ NidReading SimNidBackend::read(runtime::Nanos now) {
   return r;
 }
 
-void SimNidBackend::drive(runtime::Nanos now, double insertion_velocity, double roll_velocity) {
+// The model's command runs out at `until` by itself: a node that stops calling (its thread held
+// up, its process frozen) leaves the carriage decelerating from then on, as the gertbot deadman.
+void SimNidBackend::drive(runtime::Nanos now, double insertion_velocity, double roll_velocity, runtime::Nanos until) {
   if (!started_) return;
-  nid_.command(now, insertion_velocity, roll_velocity, kDriveValidity);
+  nid_.command(now, insertion_velocity, roll_velocity, until - now);  // ≤ 0: stop now
 }
 
 void SimNidBackend::stop(runtime::Nanos now) { nid_.stop(now); }

@@ -1,6 +1,7 @@
 // nid_driver node: command expiry, refusal, stroke limits, fault → emergency stop latch against a
 // scripted backend in virtual time; the gertbot backend against the fake board on a pty.
 #include <nsteer/nid_driver/nid_driver_node.hpp>
+#include <nsteer/nid_driver/sim_backend.hpp>
 
 #include <nsteer/fakes/fake_gertbot.hpp>
 #include <nsteer/runtime/component.hpp>
@@ -30,8 +31,9 @@ class ScriptedNid final : public NidBackend {
     r.reason = healthy ? "" : "no reply within 20 ms (encoder read)";
     return r;
   }
-  void drive(runtime::Nanos now, double v, double w) override {
+  void drive(runtime::Nanos now, double v, double w, runtime::Nanos until) override {
     ++drives;
+    last_until = until;
     last_v = v;
     last_w = w;
     history.push_back({now, v, w});
@@ -43,6 +45,7 @@ class ScriptedNid final : public NidBackend {
   double insertion = 0.01, roll = 0.0;
   int drives = 0, stops = 0, emergency_stops = 0, resets = 0;
   double last_v = 0.0, last_w = 0.0;
+  runtime::Nanos last_until = 0;
   struct Sent {
     runtime::Nanos t;
     double v, w;
@@ -194,6 +197,112 @@ TEST(NidDriverNode, AnExpiredCommandRampsToRestInStopTimeThenWaitsForAFreshOne) 
   h.send(0.004, 0.0, 20 * kMs);
   h.sim.run_for(8 * kMs);
   EXPECT_EQ(h.nid->drives, before + 1);
+}
+
+// Every drive carries its own end (issue 9: the watchdog must not depend on the node's thread):
+// the command's expiry plus the ramp while commanding, the ramp's end while ramping.
+TEST(NidDriverNode, EveryDriveCarriesTheTimeTheMotorsStopByThemselves) {
+  auto p = params();
+  p.stop_time = 0.04;
+  NodeHarness h(p);
+  h.sim.run_for(10 * kMs);
+  h.send(0.004, 2.0, 20 * kMs);  // valid until 30 ms; ticks at 16, 24, 32, ... ms
+  h.sim.run_for(10 * kMs);       // the tick at 16 ms
+  ASSERT_EQ(h.nid->drives, 1);
+  EXPECT_EQ(h.nid->last_until, 30 * kMs + 40 * kMs);
+  h.sim.run_for(12 * kMs);  // the tick at 32 ms: ramping, to rest at 70 ms
+  ASSERT_EQ(h.nid->drives, 3);
+  EXPECT_EQ(h.nid->last_until, 70 * kMs);
+}
+
+// The node's thread held up (as inside a blocking DDS write) right after a drive: nothing calls
+// the backend any more, yet the simulated NID stops at the drive's end — not when the node runs
+// again. Compared with the carriage left running at the commanded speed for the same time.
+TEST(NidDriverNode, AHeldUpNodeLeavesTheSimulatedNidStoppedAtTheDrivesEnd) {
+  runtime::SimExecutor sim({.codecs = &msgs::codecs()});
+  auto p = params();
+  p.backend = "sim";
+  p.stop_time = 0.0;
+  sim::NidLimits limits;
+  limits.stroke_max = p.stroke;
+  auto backend = std::make_unique<SimNidBackend>(limits);
+  SimNidBackend* nid = backend.get();
+  sim.add<NidDriverNode>({"nid", "nid_driver", "sim", ""}, p, std::move(backend));
+  auto& ctx = sim.make_context({"controller", "test", "", ""});
+  auto cmd = ctx.writer<nsteer::control::NidCommand>("control/nid_command", runtime::Qos::command);
+  auto send = [&] {
+    nsteer::control::NidCommand c;
+    c.stamp(sim.now());
+    c.insertion_velocity(0.004);
+    c.valid_for_ns(20 * kMs);
+    cmd.write(c);
+  };
+  sim.run_for(8 * kMs);
+  for (int i = 0; i < 50; ++i) {  // 0.4 s of fresh commands: at full speed
+    send();
+    sim.run_for(8 * kMs);
+  }
+  const runtime::Nanos held = sim.now();  // the last drive at the tick at 408 ms
+  const double at_hold = nid->read(held).insertion;
+  // The node never runs again; the carriage is read straight from the backend.
+  const double later = nid->read(held + 500 * kMs).insertion;
+  const double much_later = nid->read(held + 1000 * kMs).insertion;
+  EXPECT_EQ(later, much_later) << "still moving 0.5 s after the node stopped calling";
+  // The last drive ends with its command, ≤ 20 ms after it: ≤ 0.08 mm at 4 mm/s, plus the
+  // model's deceleration (10 ms lag, 0.1 m/s²: < 0.1 mm). Before, a drive held 100 ms (0.4 mm).
+  EXPECT_LE(later - at_hold, 0.004 * 0.020 + 1e-4);
+  EXPECT_GT(later - at_hold, 0.004 * 0.010);  // it did keep its last command until the drive's end
+}
+
+// The same with the gertbot backend on the fake board: the node's thread stops calling while
+// the motor runs (the SimExecutor is simply not run any more); the backend's deadman thread
+// sends the stop at the drive's end, in wall time, without the node.
+TEST(NidDriverGertbot, TheDeadmanStopsTheMotorWhileTheNodeIsHeldUp) {
+  fakes::FakeGertbot board;
+  board.set_full_scale(0, 10000.0);
+  runtime::SimExecutor sim({.codecs = &msgs::codecs()});
+  Capture<NidState> out(sim, "actuation/nid_state", runtime::Qos::state);
+  auto p = params();
+  p.device = board.device_path();
+  p.reply_timeout = 0.03;
+  p.error_poll_period = 0.05;
+  p.retry_period = 0.03;
+  p.insertion_full_speed = 0.01;
+  p.insertion_m_per_count = 1e-6;
+  p.stop_time = 0.02;
+  sim.add<NidDriverNode>({"nid", "nid_driver", "gertbot", ""}, p);
+  auto& ctx = sim.make_context({"controller", "test", "", ""});
+  auto cmd = ctx.writer<nsteer::control::NidCommand>("control/nid_command", runtime::Qos::command);
+  ASSERT_TRUE(drivers_test::run_realtime_until(sim, [&] {
+    return !out.got.empty() && out.got.back().mode() == NidMode::NID_IDLE;
+  }));
+  nsteer::control::NidCommand c;
+  c.insertion_velocity(0.004);
+  c.valid_for_ns(30 * kMs);
+  ASSERT_TRUE(drivers_test::run_realtime_until(sim, [&] {
+    c.stamp(sim.now());
+    cmd.write(c);
+    return board.direction(0) == devices::gertbot::dir_a;
+  }));
+  // One more fresh command and one tick: the last drive lasts at most 30 ms + the 20 ms ramp.
+  c.stamp(sim.now());
+  cmd.write(c);
+  sim.run_for(8 * kMs);
+  const auto held = std::chrono::steady_clock::now();
+  ASSERT_EQ(board.direction(0), devices::gertbot::dir_a);
+  while (board.direction(0) != devices::gertbot::dir_stop &&
+         std::chrono::steady_clock::now() - held < std::chrono::seconds(1)) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  const double stopped_after_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - held).count();
+  EXPECT_EQ(board.direction(0), devices::gertbot::dir_stop);
+  // The deadline is ≤ 50 ms after the last drive; 40 ms more for the pty and the fake's thread.
+  EXPECT_LE(stopped_after_ms, 50.0 + 40.0);
+  // The node runs again: it reports what the deadman did.
+  ASSERT_TRUE(drivers_test::run_realtime_until(sim, [&] { return drivers_test::has_event(sim, "deadman"); },
+                                               200 * kMs));
+  sim.shutdown();
 }
 
 TEST(NidDriverNode, StartDropsQueuedCommandsAndLatchesThePosition) {

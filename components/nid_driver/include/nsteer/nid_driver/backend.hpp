@@ -33,7 +33,10 @@ class NidBackend {
   // All calls return at once and never throw.
   virtual void start(runtime::Nanos now) = 0;
   virtual NidReading read(runtime::Nanos now) = 0;
-  virtual void drive(runtime::Nanos now, double insertion_velocity, double roll_velocity) = 0;  // m/s, rad/s
+  // m/s, rad/s until `until` (node clock): the motors stop by themselves then unless a later
+  // drive() renews them — the in-band timeout of the watchdog (devices::CommandWatchdog::Output),
+  // so a node whose thread is held up (e.g. inside a DDS write) cannot leave the NID running.
+  virtual void drive(runtime::Nanos now, double insertion_velocity, double roll_velocity, runtime::Nanos until) = 0;
   virtual void stop(runtime::Nanos now) = 0;            // both motors off
   virtual void emergency_stop(runtime::Nanos now) = 0;  // hard stop; needs reset()
   virtual void reset(runtime::Nanos now) = 0;           // re-arm after an emergency stop or board error

@@ -13,7 +13,7 @@ class SimNidBackend final : public NidBackend {
   explicit SimNidBackend(const sim::NidLimits& limits);
   void start(runtime::Nanos now) override;
   NidReading read(runtime::Nanos now) override;
-  void drive(runtime::Nanos now, double insertion_velocity, double roll_velocity) override;
+  void drive(runtime::Nanos now, double insertion_velocity, double roll_velocity, runtime::Nanos until) override;
   void stop(runtime::Nanos now) override;
   void emergency_stop(runtime::Nanos now) override;
   void reset(runtime::Nanos now) override;
