@@ -55,6 +55,28 @@ foreach(group FrozenSensorsEstimatorAndTracker KilledSensorsAndNidDriver)
                        ENVIRONMENT "NSTEER_BIN_DIR=${CMAKE_BINARY_DIR}/bin;NSTEER_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
 endforeach()
 
+# Real-time soak over DDS (dds_soak.hpp): bin/nsteer_dds_soak (a tool, 10 minutes by default,
+# not run by ctest) and its short check dds_soak_test (~15 s).
+add_executable(nsteer_dds_soak dds_soak_main.cpp)
+target_link_libraries(nsteer_dds_soak PRIVATE nsteer::test_support nsteer::msgs yaml-cpp GTest::gtest)
+target_compile_definitions(nsteer_dds_soak PRIVATE NSTEER_BIN_DIR_DEFAULT="${CMAKE_BINARY_DIR}/bin"
+                           NSTEER_SOURCE_DIR_DEFAULT="${CMAKE_SOURCE_DIR}")
+_nsteer_common(nsteer_dds_soak)
+add_executable(dds_soak_test dds_soak_test.cpp)
+target_link_libraries(dds_soak_test PRIVATE nsteer::test_support nsteer::msgs yaml-cpp nsteer_test_main)
+_nsteer_common(dds_soak_test)
+foreach(t nsteer_dds_soak dds_soak_test)
+  add_dependencies(${t} nsteer)
+  foreach(c sim_world phantom_motion robot_driver nid_driver em_tracker ft_sensor us_imager target_tracker
+            needle_estimator steering_controller)
+    add_dependencies(${t} nsteer_${c})
+  endforeach()
+endforeach()
+add_test(NAME dds_soak_test COMMAND dds_soak_test)
+set_tests_properties(dds_soak_test PROPERTIES LABELS "integration;safety" TIMEOUT 120 RUN_SERIAL ON
+                     SKIP_RETURN_CODE 77
+                     ENVIRONMENT "NSTEER_BIN_DIR=${CMAKE_BINARY_DIR}/bin;NSTEER_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
+
 # Soak in virtual time: bin/nsteer_soak (a tool, not run by ctest; usage in soak.cpp).
 nsteer_add_executable(nsteer_soak
   SOURCES soak.cpp ${_cli}/src/closed_loop.cpp ${_cli}/src/experiment.cpp ${_cli}/src/command.cpp

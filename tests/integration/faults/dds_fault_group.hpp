@@ -186,6 +186,26 @@ class FaultGroup {
         timeout);
   }
 
+  // An operator command from this test (stamp now, next seq).
+  nsteer::system::Command command(nsteer::system::CommandKind kind) {
+    nsteer::system::Command c;
+    c.stamp(wall_ns());
+    c.seq(++seq_);
+    c.kind(kind);
+    c.origin("dds fault group test");
+    return c;
+  }
+  // Publishes an operator command (STOP, RETRACT, ...) once. The controller's command reader
+  // keeps the last sample only: wait for its effect before sending the next one.
+  bool send(nsteer::system::CommandKind kind) { return probe_.publish("system/command", runtime::Qos::command, command(kind)); }
+
+  // node name → pid, from the heartbeats received so far (every process runs on this host).
+  std::map<std::string, int> pids() const {
+    std::map<std::string, int> out;
+    for (const auto& h : probe_.received<nsteer::system::Heartbeat>("system/heartbeat")) out[h.node()] = h.pid();
+    return out;
+  }
+
   Probe& probe() { return probe_; }
   std::string logs() const {
     std::string out = launcher_ ? launcher_->err() : std::string();
@@ -222,14 +242,6 @@ class FaultGroup {
       if (!hb || !launcher_->running() || !all_victims_running()) return false;
     }
     return true;
-  }
-  nsteer::system::Command command(nsteer::system::CommandKind kind) {
-    nsteer::system::Command c;
-    c.stamp(wall_ns());
-    c.seq(++seq_);
-    c.kind(kind);
-    c.origin("dds fault group test");
-    return c;
   }
 
   std::vector<Victim> victims_;

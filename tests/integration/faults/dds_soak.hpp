@@ -1,0 +1,244 @@
+// The real-time soak over DDS (issue 9 item 6): sim_gelatin.yaml as processes (no runner,
+// recorder, monitor, console; dds_fault_group.hpp), repeated insertions for a wall-clock
+// duration — RESET + START, insert until REACHED (or insert_s), RETRACT until IDLE, again — with
+// the controller's loop measured from what it publishes: control/status is written once per
+// cycle, so consecutive samples (seq + 1) give the loop period; a period of k nominal periods
+// (k ≥ 2, rounded) is k − 1 missed cycles (the executor skips, not bursts, missed expiries).
+// Samples the probe itself lost (a seq gap) are counted apart and left out of the periods.
+// RSS of every node's process (pid from its heartbeat) from /proc at the first INSERT and at
+// the end. Retraction at 10 mm/s (v_retract_mps) to keep the cycle short. Used by the tool
+// nsteer_dds_soak and the short ctest dds_soak_test.
+#pragma once
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <nsteer/msgs/names.hpp>
+
+#include "dds_fault_group.hpp"
+
+namespace nsteer::testing {
+
+struct DdsSoakOptions {
+  double seconds = 600.0;        // wall time of repeated insertions (after the start-up)
+  double insert_s = 8.0;         // longest INSERT before RETRACT when the target is not reached
+  double nominal_rate_hz = 125;  // steering_controller rate_hz in sim_gelatin.yaml (its default)
+};
+
+struct Quantiles {
+  double p50 = 0.0, p99 = 0.0, max = 0.0;
+};
+
+inline Quantiles quantiles(std::vector<double> v) {
+  Quantiles q;
+  if (v.empty()) return q;
+  std::sort(v.begin(), v.end());
+  auto at = [&](double p) { return v[static_cast<std::size_t>(std::floor(p * static_cast<double>(v.size() - 1)))]; };
+  q.p50 = at(0.5);
+  q.p99 = at(0.99);
+  q.max = v.back();
+  return q;
+}
+
+// VmRSS of a process in kB (-1 when it is gone).
+inline long rss_kb(int pid) {
+  std::ifstream status("/proc/" + std::to_string(pid) + "/status");
+  std::string line;
+  while (std::getline(status, line)) {
+    if (line.rfind("VmRSS:", 0) == 0) return std::stol(line.substr(6));
+  }
+  return -1;
+}
+
+inline std::string load_average() {
+  std::ifstream f("/proc/loadavg");
+  double a = 0, b = 0, c = 0;
+  f >> a >> b >> c;
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "[%.2f, %.2f, %.2f]", a, b, c);
+  return buf;
+}
+
+class DdsSoak {
+ public:
+  using Phase = nsteer::control::Phase;
+  using Status = nsteer::control::ControllerStatus;
+
+  explicit DdsSoak(DdsSoakOptions options) : options_(options), group_({}, "soak") {
+    group_.set("sim_world", "target_mm", YAML::Load("[1.5, -1.0, 25.0]"));
+    group_.set("steering_controller", "v_retract_mps", YAML::Load("0.01"));
+  }
+
+  // Runs the soak; returns the JSON report, or an empty string (with why()) when the system
+  // never started or stopped answering.
+  std::string run() {
+    using namespace std::chrono_literals;
+    if (!group_.start()) {
+      why_ = "the system never reached INSERT";
+      return {};
+    }
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto end = t0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                              std::chrono::duration<double>(options_.seconds));
+    load_start_ = load_average();
+    pids_ = group_.pids();
+    for (const auto& [node, pid] : pids_) rss_start_[node] = rss_kb(pid);
+    harvest();  // the start-up's samples: only the last one is kept, as the first period's start
+    periods_ms_.clear();
+    cycle_ms_.clear();
+    cycles_ = missed_ = probe_lost_ = 0;
+    while (true) {
+      // Inserting: until REACHED, a stop of the ladder, or insert_s.
+      const bool ended = wait_phase({Phase::PHASE_REACHED, Phase::PHASE_STOP, Phase::PHASE_FAULT, Phase::PHASE_HOLD},
+                                    options_.insert_s);
+      ++insertions_;
+      if (ended && last_phase_ == Phase::PHASE_REACHED) ++reached_;
+      if (ended && last_phase_ != Phase::PHASE_REACHED) ends_[std::string(nsteer::msgs::phase_name(last_phase_))]++;
+      group_.send(nsteer::system::CommandKind::COMMAND_RETRACT);
+      // RETRACT ends in IDLE once the model's tip is out; when the arm's compensation moved the
+      // base forward, the NID can reach its stroke end (0) first and the retraction stalls
+      // there: counted, then STOP (insert() sends RESET + START).
+      if (!wait_phase({Phase::PHASE_IDLE, Phase::PHASE_STOP, Phase::PHASE_FAULT}, 30.0, /*or_stroke_end=*/true)) {
+        why_ = "no IDLE and no NID at its stroke end 30 s after RETRACT";
+        break;
+      }
+      if (last_phase_ == Phase::PHASE_RETRACT) {
+        ++retract_stalls_;
+        // Until the controller shows STOP: its command reader keeps the last sample only, so a
+        // RESET right behind would replace the STOP before the controller took it.
+        const std::int64_t t_stop = wall_ns();
+        if (!group_.probe().publish_until<nsteer::system::Command, Status>(
+                "system/command", runtime::Qos::command, group_.command(nsteer::system::CommandKind::COMMAND_STOP),
+                "control/status", runtime::Qos::state,
+                [t_stop](const Status& s) { return s.stamp() > t_stop && s.phase() == Phase::PHASE_STOP; },
+                std::chrono::seconds(5), std::chrono::milliseconds(200))) {
+          why_ = "no STOP after a stalled retraction";
+          break;
+        }
+      }
+      if (std::chrono::steady_clock::now() >= end) break;
+      harvest();
+      if (!group_.insert(std::chrono::seconds(15))) {
+        why_ = "no INSERT after RESET + START";
+        break;
+      }
+    }
+    harvest();
+    wall_s_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    for (const auto& [node, pid] : pids_) rss_end_[node] = rss_kb(pid);
+    return report();
+  }
+  const std::string& why() const { return why_; }
+  std::string logs() const { return group_.logs(); }
+
+ private:
+  // Folds every control/status received so far into the statistics and empties the probe's
+  // inboxes (10 minutes of 1 kHz wrenches would otherwise pile up in the probe).
+  void harvest() {
+    auto& probe = group_.probe();
+    const auto got = probe.received<Status>("control/status");
+    const auto nid = probe.received<nsteer::actuation::NidState>("actuation/nid_state");
+    if (!nid.empty()) {
+      nid_insertion_ = nid.back().insertion();
+      if (nid_insertion_ > 1e-4) nid_away_from_zero_ = nid.back().stamp();
+    }
+    for (const auto& topic : {"control/status", "sensing/wrench", "actuation/nid_state", "actuation/robot_state",
+                              "estimation/needle", "imaging/target", "system/event", "system/heartbeat"}) {
+      probe.clear(topic);
+    }
+    const double nominal_ns = 1e9 / options_.nominal_rate_hz;
+    for (const auto& s : got) {
+      if (have_last_) {
+        const std::int64_t dseq = static_cast<std::int64_t>(s.seq()) - static_cast<std::int64_t>(last_seq_);
+        if (dseq == 1) {
+          const double dt = static_cast<double>(s.stamp() - last_stamp_);
+          periods_ms_.push_back(dt / 1e6);
+          const long k = std::lround(dt / nominal_ns);
+          if (k >= 2) missed_ += k - 1;
+          ++cycles_;
+        } else if (dseq > 1) {
+          probe_lost_ += dseq - 1;
+        }
+      }
+      cycle_ms_.push_back(s.cycle_time() * 1e3);
+      have_last_ = true;
+      last_seq_ = s.seq();
+      last_stamp_ = s.stamp();
+      last_phase_ = s.phase();
+    }
+  }
+  // Until the controller is in one of `phases` (stamped after the call), harvesting meanwhile.
+  // With or_stroke_end: also once the NID has been at insertion ≤ 0.1 mm for 0.5 s.
+  bool wait_phase(const std::set<Phase>& phases, double timeout_s, bool or_stroke_end = false) {
+    const std::int64_t from = wall_ns();
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                                                 std::chrono::duration<double>(timeout_s));
+    while (std::chrono::steady_clock::now() < deadline) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(200));
+      harvest();
+      if (have_last_ && last_stamp_ > from && phases.count(last_phase_)) return true;
+      if (or_stroke_end && nid_insertion_ <= 1e-4 && wall_ns() - std::max(from, nid_away_from_zero_) > 500'000'000) {
+        return true;
+      }
+    }
+    return false;
+  }
+  std::string report() const {
+    const Quantiles p = quantiles(periods_ms_), c = quantiles(cycle_ms_);
+    std::ostringstream o;
+    char buf[512];
+    std::snprintf(buf, sizeof buf,
+                  "{\n  \"wall_s\": %.1f,\n  \"insertions\": %d,\n  \"reached\": %d,\n  \"cycles\": %ld,\n"
+                  "  \"missed_cycles\": %ld,\n  \"probe_lost_samples\": %ld,\n  \"retract_stalls\": %d,\n"
+                  "  \"period_ms\": {\"nominal\": %.3f, \"p50\": %.3f, \"p99\": %.3f, \"max\": %.3f},\n"
+                  "  \"cycle_time_ms\": {\"p50\": %.3f, \"p99\": %.3f, \"max\": %.3f},\n",
+                  wall_s_, insertions_, reached_, cycles_, missed_, probe_lost_, retract_stalls_, 1e3 / options_.nominal_rate_hz, p.p50,
+                  p.p99, p.max, c.p50, c.p99, c.max);
+    o << buf;
+    o << "  \"other_ends\": {";
+    bool first = true;
+    for (const auto& [phase, n] : ends_) {
+      o << (first ? "" : ", ") << "\"" << phase << "\": " << n;
+      first = false;
+    }
+    o << "},\n  \"load_average_start\": " << load_start_ << ",\n  \"load_average_end\": " << load_average()
+      << ",\n  \"rss_kb\": {";
+    first = true;
+    for (const auto& [node, pid] : pids_) {
+      o << (first ? "\n" : ",\n") << "    \"" << node << "\": {\"pid\": " << pid << ", \"start\": " << rss_start_.at(node)
+        << ", \"end\": " << rss_end_.at(node) << "}";
+      first = false;
+    }
+    o << "\n  },\n  \"error\": \"" << why_ << "\"\n}\n";
+    return o.str();
+  }
+
+  DdsSoakOptions options_;
+  FaultGroup group_;
+  std::string why_, load_start_;
+  std::map<std::string, int> pids_;
+  std::map<std::string, long> rss_start_, rss_end_;
+  std::map<std::string, int> ends_;
+  std::vector<double> periods_ms_, cycle_ms_;
+  long cycles_ = 0, missed_ = 0, probe_lost_ = 0;
+  int insertions_ = 0, reached_ = 0, retract_stalls_ = 0;
+  double nid_insertion_ = 0.0;
+  std::int64_t nid_away_from_zero_ = 0;
+  bool have_last_ = false;
+  std::uint32_t last_seq_ = 0;
+  std::int64_t last_stamp_ = 0;
+  Phase last_phase_ = Phase::PHASE_IDLE;
+  double wall_s_ = 0.0;
+};
+
+}  // namespace nsteer::testing
