@@ -158,6 +158,15 @@ TEST(ConsoleNode, StateShowsPhaseTasksAndDistanceToTarget) {
   rig.target.write(t);
   rig.sim.run_for(10 * kMs);
   EXPECT_TRUE(rig.state()["estimate"]["distance_to_target"].is_null());
+
+  // A status without a target (lateral_distance = -1, z_t = θ = σ = 0): its target fields are null.
+  s.z_t(0.0);
+  s.lateral_distance(-1.0);
+  rig.status.write(s);
+  rig.sim.run_for(10 * kMs);
+  const json none = rig.state();
+  for (const char* f : {"z_t", "theta", "sigma", "lateral_distance"}) EXPECT_TRUE(none["status"][f].is_null()) << f;
+  EXPECT_FALSE(none["status"]["depth"].is_null());
 }
 
 TEST(ConsoleNode, NodeIsStaleExactlyAfterStaleAfterWithoutHeartbeat) {

@@ -189,7 +189,7 @@ void ConsoleModel::sample_plots(Nanos now) {
   f_lat_count_ = 0;
   // Only a fresh status is a point: a controller that went silent leaves a gap, not a flat line.
   if (status_ && now - status_received_ <= runtime::from_seconds(2 * options_.plot_period) &&
-      std::isfinite(status_->lateral_distance())) {
+      std::isfinite(status_->lateral_distance()) && status_->lateral_distance() >= 0.0) {  // < 0: no target
     push(distance_series_, now, status_->lateral_distance());
   }
 }
@@ -259,6 +259,9 @@ std::string ConsoleModel::state_json(Nanos now, bool token_required, std::uint64
 
   if (status_) {
     const auto& c = *status_;
+    // The target fields are null without a target (lateral_distance < 0: steering_controller README).
+    const bool has_target = std::isfinite(c.lateral_distance()) && c.lateral_distance() >= 0.0;
+    auto target_field = [has_target](double v) { return has_target && std::isfinite(v) ? json(v) : json(nullptr); };
     json tasks = json::array();
     for (std::size_t i = 0; i < c.task_names().size(); ++i) {
       tasks.push_back(json::array({c.task_names()[i], i < c.task_values().size() ? c.task_values()[i] : NAN}));
@@ -266,11 +269,11 @@ std::string ConsoleModel::state_json(Nanos now, bool token_required, std::uint64
     s["status"] = {{"seq", c.seq()},
                    {"phase", msgs::phase_name(c.phase())},
                    {"reason", c.reason()},
-                   {"z_t", c.z_t()},
-                   {"theta", c.theta()},
-                   {"sigma", c.sigma()},
+                   {"z_t", target_field(c.z_t())},
+                   {"theta", target_field(c.theta())},
+                   {"sigma", target_field(c.sigma())},
                    {"f_lat", c.f_lat()},
-                   {"lateral_distance", c.lateral_distance()},
+                   {"lateral_distance", target_field(c.lateral_distance())},
                    {"depth", c.depth()},
                    {"tasks", std::move(tasks)},
                    {"command", c.command()},

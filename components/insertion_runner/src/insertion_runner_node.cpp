@@ -127,7 +127,8 @@ void InsertionRunnerNode::tick() {
 
 void InsertionRunnerNode::on_status(const nsteer::control::ControllerStatus& s) {
   if (t_start_ < 0 || result_.finished) return;
-  if (std::isfinite(s.lateral_distance())) last_lateral_distance_ = s.lateral_distance();
+  // lateral_distance < 0: no target this cycle (steering_controller README).
+  if (std::isfinite(s.lateral_distance()) && s.lateral_distance() >= 0.0) last_lateral_distance_ = s.lateral_distance();
   if (phase_ && *phase_ == s.phase()) return;
   const bool was_retracting = phase_ && *phase_ == Phase::PHASE_RETRACT;
   phase_ = s.phase();

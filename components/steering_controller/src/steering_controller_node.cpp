@@ -507,12 +507,16 @@ void SteeringControllerNode::publish(runtime::Nanos now, const control::Vector8d
   s.stamp(now);
   s.phase(to_msg(machine_.phase()));
   s.reason(machine_.reason());
-  // Target fields only when this cycle steered toward a tracked target (has_target).
+  // Target fields only when this cycle steered toward a tracked target (has_target). Without
+  // one: "no value", never a non-finite number — lateral_distance = kNoTarget (a distance is
+  // never negative), z_t = θ = σ = 0 (README "control/status without a target").
   const control::TargetInTip& t = cycle_.target;
-  s.z_t(has_target ? t.p_tip_target.z() : std::nan(""));
-  s.theta(has_target ? t.theta : std::nan(""));
-  s.sigma(has_target ? t.sigma : std::nan(""));
-  s.lateral_distance(has_target ? t.lateral_distance : std::nan(""));
+  const bool target_finite = has_target && std::isfinite(t.p_tip_target.z()) && std::isfinite(t.theta) &&
+                             std::isfinite(t.sigma) && std::isfinite(t.lateral_distance);
+  s.z_t(target_finite ? t.p_tip_target.z() : 0.0);
+  s.theta(target_finite ? t.theta : 0.0);
+  s.sigma(target_finite ? t.sigma : 0.0);
+  s.lateral_distance(target_finite ? t.lateral_distance : kNoTarget);
   s.f_lat(with_cycle ? cycle_.f_lat : std::hypot(model_.view().f_nid_base.x(), model_.view().f_nid_base.y()));
   s.depth(model_.view().depth);
   if (with_cycle) {

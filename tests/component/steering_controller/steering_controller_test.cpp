@@ -225,7 +225,7 @@ class World {
     target_.write(t);
   }
   void score_target(const nsteer::control::ControllerStatus& m) {
-    if (m.phase() != Phase::PHASE_INSERT || !std::isfinite(m.z_t()) || runtime::to_seconds(m.stamp()) < score_from) return;
+    if (m.phase() != Phase::PHASE_INSERT || m.lateral_distance() < 0.0 || runtime::to_seconds(m.stamp()) < score_from) return;
     // σ = atan2(y_t, x_t) − π/2 and the lateral distance give x_t, y_t back.
     const Eigen::Vector3d p_tip_steered(m.lateral_distance() * std::cos(m.sigma() + M_PI / 2),
                                         m.lateral_distance() * std::sin(m.sigma() + M_PI / 2), m.z_t());
@@ -405,6 +405,47 @@ TEST(SteeringController, StartInsertsToTheTargetAndStops) {
   EXPECT_LE(rig.world.max_speed, std::sqrt(3.0) * test_params().control.limits.max_linear_velocity + 1e-12);
   std::printf("component loop: lateral error %.3f mm, z_t %.3f mm at REACHED\n", rig.world.lateral_error() * 1e3,
               rig.world.z_t() * 1e3);
+}
+
+// control/status never carries a non-finite value: without a target (IDLE, before START, and
+// after the target is gone) lateral_distance = kNoTarget and z_t = θ = σ = 0; while inserting
+// toward the target the fields are the target's (lateral_distance ≥ 0).
+TEST(SteeringController, StatusWithoutATargetIsFiniteAndSaysNoTarget) {
+  Rig rig;
+  struct Seen {
+    int total = 0, non_finite = 0, no_target = 0, with_target = 0, no_target_nonzero = 0;
+  } seen;
+  auto& probe = rig.exec.make_context({"status_probe", "test", "", ""});
+  probe.subscribe<nsteer::control::ControllerStatus>(
+      "control/status", runtime::Qos::state, [&](const nsteer::control::ControllerStatus& m) {
+        ++seen.total;
+        for (double v : {m.z_t(), m.theta(), m.sigma(), m.f_lat(), m.lateral_distance(), m.depth(), m.cycle_time()})
+          seen.non_finite += std::isfinite(v) ? 0 : 1;
+        for (double v : m.task_values()) seen.non_finite += std::isfinite(v) ? 0 : 1;
+        for (double v : m.command()) seen.non_finite += std::isfinite(v) ? 0 : 1;
+        if (m.lateral_distance() == nsteer::steering_controller::kNoTarget) {
+          ++seen.no_target;
+          seen.no_target_nonzero += (m.z_t() != 0.0 || m.theta() != 0.0 || m.sigma() != 0.0) ? 1 : 0;
+        } else {
+          EXPECT_GE(m.lateral_distance(), 0.0);
+          ++seen.with_target;
+        }
+      });
+  rig.exec.run_for(from_seconds(0.5));  // IDLE: no control cycle, no target
+  EXPECT_EQ(seen.with_target, 0);
+  EXPECT_GT(seen.no_target, 50);
+  rig.world.command(nsteer::system::CommandKind::COMMAND_START);
+  ASSERT_TRUE(rig.run_until_phase(Phase::PHASE_INSERT, 2.0)) << rig.world.status.reason();
+  rig.exec.run_for(from_seconds(0.5));
+  EXPECT_GT(seen.with_target, 50);
+  EXPECT_GE(rig.world.status.lateral_distance(), 0.0);
+  EXPECT_GT(rig.world.status.z_t(), 0.0);  // the target still ahead
+  rig.world.command(nsteer::system::CommandKind::COMMAND_STOP);
+  rig.exec.run_for(from_seconds(0.2));
+  EXPECT_EQ(rig.world.status.phase(), Phase::PHASE_STOP);
+  EXPECT_EQ(rig.world.status.lateral_distance(), nsteer::steering_controller::kNoTarget);
+  EXPECT_EQ(seen.non_finite, 0) << "of " << seen.total << " statuses";
+  EXPECT_EQ(seen.no_target_nonzero, 0);
 }
 
 TEST(SteeringController, StaleWrenchStopsLatchedUntilResetThenStart) {

@@ -92,13 +92,9 @@ std::vector<NodeCase> node_cases() {
           {"console", "", "{port: 0}"}};
 }
 
-// control/status carries NaN in z_t, theta, sigma and the lateral distance in cycles without
-// control (components/steering_controller/README.md): "no value", not a number to act on.
-bool documented_nan(const std::string& topic_field) {
-  for (const char* f : {"z_t", "theta", "sigma", "lateral_distance"})
-    if (topic_field == std::string("control/status ") + f) return true;
-  return false;
-}
+// No topic may carry a non-finite value: control/status says "no target" with
+// lateral_distance = -1 (components/steering_controller/README.md), not NaN.
+bool documented_nan(const std::string&) { return false; }
 
 // Where a warning event for the bad stream is required. Not for system/command (a command of an
 // unknown kind or with an odd stamp is ignored by the nodes it does not concern) nor for the

@@ -47,6 +47,10 @@
 
 namespace nsteer::steering_controller {
 
+// control/status.lateral_distance in a cycle without a tracked target ("no value": a distance is
+// never negative; z_t, theta and sigma are then 0). Never NaN: nothing non-finite is published.
+constexpr double kNoTarget = -1.0;
+
 class SteeringControllerNode : public runtime::Node {
  public:
   struct Params {
