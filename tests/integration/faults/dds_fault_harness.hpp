@@ -193,6 +193,18 @@ inline void expect_drivers_stop_by_themselves(FaultDeployment& d, const char* wh
   const auto arm_still = d.state_after<nsteer::actuation::RobotState>("actuation/robot_state", settled, std::chrono::seconds(3));
   ASSERT_TRUE(nid_still && arm_still);
   EXPECT_LT(std::abs(nid_still->insertion_velocity()), 1e-5);
+  // The carriage's travel after the signal: the last command (valid command_validity_s = 60 ms)
+  // plus the nid_driver's ramp (stop_time_s = 50 ms) at ≤ 5 mm/s (max_insertion_speed_mps), plus
+  // 0.2 mm for the simulated motor's deceleration and the sampling. It holds even when the
+  // driver's thread was held up (its events then come ~1 s late): the drive carries its own end.
+  std::optional<double> before;
+  for (const auto& s : d.probe().received<nsteer::actuation::NidState>("actuation/nid_state")) {
+    if (s.stamp() <= d.t_signal()) before = s.insertion();
+  }
+  ASSERT_TRUE(before) << "no NID state before the signal";
+  const double travel = nid_still->insertion() - *before;
+  std::printf("%s: NID travel after the signal %.3f mm\n", what, travel * 1e3);
+  EXPECT_LE(std::abs(travel), 0.005 * (0.06 + 0.05) + 0.2e-3);
   EXPECT_LT(std::abs(nid_still->roll_velocity()), 1e-3);
   EXPECT_LT(std::hypot(arm_still->v_0_tcp().x(), arm_still->v_0_tcp().y(), arm_still->v_0_tcp().z()), 1e-5);
 }

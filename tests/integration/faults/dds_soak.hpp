@@ -108,10 +108,8 @@ class DdsSoak {
       // RETRACT ends in IDLE once the model's tip is out; when the arm's compensation moved the
       // base forward, the NID can reach its stroke end (0) first and the retraction stalls
       // there: counted, then STOP (insert() sends RESET + START).
-      if (!wait_phase({Phase::PHASE_IDLE, Phase::PHASE_STOP, Phase::PHASE_FAULT}, 30.0, /*or_stroke_end=*/true)) {
-        why_ = "no IDLE and no NID at its stroke end 30 s after RETRACT";
-        break;
-      }
+      // (A retraction still going after 30 s is stopped the same way.)
+      wait_phase({Phase::PHASE_IDLE, Phase::PHASE_STOP, Phase::PHASE_FAULT}, 30.0, /*or_stroke_end=*/true);
       if (last_phase_ == Phase::PHASE_RETRACT) {
         ++retract_stalls_;
         // Until the controller shows STOP: its command reader keeps the last sample only, so a
@@ -126,10 +124,17 @@ class DdsSoak {
           break;
         }
       }
-      if (std::chrono::steady_clock::now() >= end) break;
-      harvest();
-      if (!group_.insert(std::chrono::seconds(15))) {
-        why_ = "no INSERT after RESET + START";
+      // Again, until an INSERT: a start can end elsewhere (e.g. ALIGN with the tip still in the
+      // tissue after a stalled retraction → lateral force STOP → RETRACT → IDLE); the loop is
+      // measured whatever the phase, so such a start is counted and retried.
+      bool inserting = false;
+      while (!inserting && std::chrono::steady_clock::now() < end) {
+        harvest();
+        inserting = group_.insert(std::chrono::seconds(15));
+        if (!inserting && ++failed_starts_ > 20) break;
+      }
+      if (!inserting) {
+        if (failed_starts_ > 20) why_ = "more than 20 starts without INSERT";
         break;
       }
     }
@@ -200,9 +205,10 @@ class DdsSoak {
     std::snprintf(buf, sizeof buf,
                   "{\n  \"wall_s\": %.1f,\n  \"insertions\": %d,\n  \"reached\": %d,\n  \"cycles\": %ld,\n"
                   "  \"missed_cycles\": %ld,\n  \"probe_lost_samples\": %ld,\n  \"retract_stalls\": %d,\n"
+                  "  \"starts_without_insert\": %d,\n"
                   "  \"period_ms\": {\"nominal\": %.3f, \"p50\": %.3f, \"p99\": %.3f, \"max\": %.3f},\n"
                   "  \"cycle_time_ms\": {\"p50\": %.3f, \"p99\": %.3f, \"max\": %.3f},\n",
-                  wall_s_, insertions_, reached_, cycles_, missed_, probe_lost_, retract_stalls_, 1e3 / options_.nominal_rate_hz, p.p50,
+                  wall_s_, insertions_, reached_, cycles_, missed_, probe_lost_, retract_stalls_, failed_starts_, 1e3 / options_.nominal_rate_hz, p.p50,
                   p.p99, p.max, c.p50, c.p99, c.max);
     o << buf;
     o << "  \"other_ends\": {";
@@ -231,7 +237,7 @@ class DdsSoak {
   std::map<std::string, int> ends_;
   std::vector<double> periods_ms_, cycle_ms_;
   long cycles_ = 0, missed_ = 0, probe_lost_ = 0;
-  int insertions_ = 0, reached_ = 0, retract_stalls_ = 0;
+  int insertions_ = 0, reached_ = 0, retract_stalls_ = 0, failed_starts_ = 0;
   double nid_insertion_ = 0.0;
   std::int64_t nid_away_from_zero_ = 0;
   bool have_last_ = false;
