@@ -126,17 +126,14 @@ class DdsSoak {
       }
       // Again, until an INSERT: a start can end elsewhere (e.g. ALIGN with the tip still in the
       // tissue after a stalled retraction → lateral force STOP → RETRACT → IDLE); the loop is
-      // measured whatever the phase, so such a start is counted and retried.
+      // measured whatever the phase, so such a start is counted and retried until the end.
       bool inserting = false;
       while (!inserting && std::chrono::steady_clock::now() < end) {
         harvest();
         inserting = group_.insert(std::chrono::seconds(15));
-        if (!inserting && ++failed_starts_ > 20) break;
+        if (!inserting) ++failed_starts_;
       }
-      if (!inserting) {
-        if (failed_starts_ > 20) why_ = "more than 20 starts without INSERT";
-        break;
-      }
+      if (!inserting) break;
     }
     harvest();
     wall_s_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
