@@ -8,6 +8,8 @@ packages=(
   g++ cmake make pkg-config git
   # DDS: Fast DDS 2.9 and its generator (fastddsgen 2.3 needs a JRE), CLI tools, docs
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools default-jre-headless
+  # DDS Security: certificates and signed documents (deploy/security/make-certs.sh, components/dds)
+  openssl libssl-dev
   # algorithms
   libeigen3-dev libyaml-cpp-dev
   # images: OpenCV (libopencv-dev ships the CMake config; contrib for the CSRT peer benchmark)

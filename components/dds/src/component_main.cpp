@@ -2,10 +2,12 @@
 
 #include <charconv>
 #include <cstdio>
+#include <cstdlib>
 #include <exception>
 #include <vector>
 
 #include <nsteer/dds/executor.hpp>
+#include <nsteer/dds/security.hpp>
 #include <nsteer/runtime/component.hpp>
 #include <nsteer/runtime/launch.hpp>
 
@@ -73,6 +75,11 @@ int run_process(const std::string& launch_file, const std::string& process, std:
   options.qos_file = spec.qos_file;
   options.participant_profile = spec.qos_profile;
   if (spec.discovery_server) options.discovery_server = spec.discovery_server->locator();
+  if (!spec.security_dir.empty()) {
+    options.security_identity = spec.security_dir + "/" + proc->name;
+    // The recorder's own participant (and any other of this process) takes the same identity.
+    ::setenv("NSTEER_SECURITY_IDENTITY", options.security_identity.c_str(), 1);
+  }
   options.host = proc->host;
   options.process = proc->name;
   try {
@@ -91,6 +98,9 @@ int run_process(const std::string& launch_file, const std::string& process, std:
     return kExitConfig;
   } catch (const QosProfileError& e) {
     std::fprintf(stderr, "%s: %s\n", prog, e.what());
+    return kExitConfig;
+  } catch (const SecurityError& e) {
+    std::fprintf(stderr, "%s: DDS Security: %s\n", prog, e.what());
     return kExitConfig;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "%s: %s\n", prog, e.what());

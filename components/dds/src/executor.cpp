@@ -35,6 +35,7 @@
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
 #include <nsteer/dds/discovery_server.hpp>
+#include <nsteer/dds/security.hpp>
 #include <nsteer/msgs/types.hpp>
 #include <nsteer/runtime/qos.hpp>
 #include <nsteer/runtime/time.hpp>
@@ -283,6 +284,10 @@ class DdsExecutor::Impl {
       throw QosProfileError(file + ": " + e.what());
     }
     if (!options_.process.empty()) pqos.name(options_.process);
+    security_identity_ =
+        options_.security_identity.empty() ? security_identity_from_env() : options_.security_identity;
+    const std::string& identity = security_identity_;
+    if (!identity.empty()) apply_security(pqos, security_files(identity));  // throws SecurityError
     if (options_.domain < 0 || options_.domain > 232) {
       throw std::runtime_error("DDS domain " + std::to_string(options_.domain) + " out of range [0, 232]");
     }
@@ -294,7 +299,11 @@ class DdsExecutor::Impl {
     if (participant_ == nullptr) {
       throw std::runtime_error("Fast DDS could not create a participant on domain " +
                                std::to_string(options_.domain) + " with profile '" +
-                               options_.participant_profile + "' of " + file);
+                               options_.participant_profile + "' of " + file +
+                               (identity.empty() ? std::string()
+                                                 : " and the security identity " + identity +
+                                                       " (its files passed nsteer's checks; see the Fast DDS "
+                                                       "error above)"));
     }
     publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
     subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
@@ -380,7 +389,11 @@ class DdsExecutor::Impl {
     if (writer == nullptr) {
       throw std::runtime_error("topic '" + key.topic +
                                "': Fast DDS could not create a writer with profile '" + profile + "' of " +
-                               options_.qos_file);
+                               options_.qos_file +
+                               (security_identity_.empty()
+                                    ? std::string()
+                                    : " (DDS Security: the permissions of " + security_identity_ +
+                                          " may not allow publishing it)"));
     }
     writers_.emplace_back(key.topic, writer);
     return writer;
@@ -403,7 +416,11 @@ class DdsExecutor::Impl {
     if (entry->reader == nullptr) {
       throw std::runtime_error("topic '" + key.topic +
                                "': Fast DDS could not create a reader with profile '" + profile + "' of " +
-                               options_.qos_file);
+                               options_.qos_file +
+                               (security_identity_.empty()
+                                    ? std::string()
+                                    : " (DDS Security: the permissions of " + security_identity_ +
+                                          " may not allow subscribing to it)"));
     }
     entry->reader->set_listener(entry->listener.get(), fdds::StatusMask::data_available());
     ReaderEntry& ref = *entry;
@@ -631,6 +648,7 @@ class DdsExecutor::Impl {
 
   ExecutorOptions options_;
   fdds::DomainParticipant* participant_ = nullptr;
+  std::string security_identity_;  // empty: no DDS Security
   fdds::Publisher* publisher_ = nullptr;
   fdds::Subscriber* subscriber_ = nullptr;
 

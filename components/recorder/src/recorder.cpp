@@ -15,6 +15,7 @@
 
 #include <nsteer/dds/discovery.hpp>
 #include <nsteer/dds/discovery_server.hpp>
+#include <nsteer/dds/security.hpp>
 #include <nsteer/dds/raw_type.hpp>
 
 namespace nsteer::recorder {
@@ -55,6 +56,10 @@ class Recorder::Dds {
       dds::apply_discovery_server(qos, o.participant_profile, "");  // $NSTEER_DISCOVERY_SERVER, from nsteer launch
     } else {
       factory->get_default_participant_qos(qos);
+    }
+    // Under DDS Security, the identity of its process (component_main sets it from the launch file).
+    if (const std::string id = dds::security_identity_from_env(); !id.empty()) {
+      dds::apply_security(qos, dds::security_files(id));
     }
     qos.name("nsteer recorder");
     participant_ = dds::create_participant_with_discovery(o.domain, qos, discovery_);

@@ -111,6 +111,19 @@ LaunchSpec load_launch_file(const std::string& path) {
     spec.discovery_server = d;
   }
 
+  YAML::Node sec = top.raw("security");
+  if (sec.IsDefined() && !sec.IsNull()) {
+    ParamReader sr(sec, path, "security");
+    const std::string dir = sr.required<std::string>(
+        "dir", "", "deploy/security/make-certs.sh output folder; process P uses the identity <dir>/P");
+    sr.finish();
+    if (dir.empty()) throw ConfigError(sr.where("dir") + ": 'security.dir' must not be empty");
+    namespace fs = std::filesystem;
+    fs::path d(dir);
+    if (d.is_relative()) d = fs::absolute(fs::path(path)).parent_path() / d;
+    spec.security_dir = fs::weakly_canonical(d).string();
+  }
+
   std::set<std::string> process_names;
   std::set<std::string> node_names;
   top.raw("processes");

@@ -72,6 +72,8 @@ class ClockCheck::Impl {
     o.qos_file = spec.qos_file;
     o.participant_profile = spec.qos_profile;
     if (spec.discovery_server) o.discovery_server = spec.discovery_server->locator();
+    // Under DDS Security the launcher is an operator tool: the identity "nsteer" of make-certs.sh.
+    if (!spec.security_dir.empty()) o.security_identity = spec.security_dir + "/nsteer";
     o.host = host;
     o.process = "nsteer launch (clock check)";
     o.handle_signals = false;  // the launcher handles them and destroys us

@@ -30,6 +30,7 @@
 #include <nsteer/cli/command.hpp>
 #include <nsteer/cli/process_exec.hpp>
 #include <nsteer/dds/discovery_server.hpp>
+#include <nsteer/dds/security.hpp>
 #include <nsteer/runtime/component.hpp>
 #include <nsteer/runtime/launch.hpp>
 
@@ -272,6 +273,16 @@ int launch_main(const Args& raw) {
   if (children.empty()) {
     std::fprintf(stderr, "nsteer launch: no process runs on host '%s' in %s\n", host.c_str(), file.c_str());
     return 2;
+  }
+  if (!spec.security_dir.empty()) {
+    // Every identity of this host before anything starts: one bad file would otherwise give a
+    // half-started system whose processes cannot authenticate each other.
+    try {
+      for (const auto& c : children) dds::check_security_files(dds::security_files(spec.security_dir + "/" + c.name));
+    } catch (const dds::SecurityError& e) {
+      std::fprintf(stderr, "nsteer launch: DDS Security: %s; nothing was started\n", e.what());
+      return 2;
+    }
   }
   if (dry_run) {
     for (const auto& c : children) {

@@ -50,6 +50,9 @@ struct ExecutorOptions {
   // "ADDRESS:PORT" of the discovery server for a discovery_client profile; empty:
   // $NSTEER_DISCOVERY_SERVER, else the profile's own list (nsteer/dds/discovery_server.hpp).
   std::string discovery_server;
+  // DDS Security identity folder (nsteer/dds/security.hpp), e.g. <security.dir>/<process>;
+  // empty: $NSTEER_SECURITY_IDENTITY, else no security.
+  std::string security_identity;
   std::string host;                             // launch-file host name; fills NodeInfo::host when empty
   std::string process;                          // participant name (launch-file process name)
   bool handle_signals = true;                   // run() stops on SIGINT / SIGTERM
@@ -58,7 +61,8 @@ struct ExecutorOptions {
 class DdsExecutor {
  public:
   // Loads the XML profiles and creates the participant. Throws QosProfileError naming the file
-  // (missing, invalid, unknown profile) and std::runtime_error when Fast DDS refuses.
+  // (missing, invalid, unknown profile), SecurityError naming the file and cause when a security
+  // file is bad, and std::runtime_error when Fast DDS refuses.
   explicit DdsExecutor(ExecutorOptions options);
   ~DdsExecutor();  // deletes every DDS entity; the nodes are gone before it returns
   DdsExecutor(const DdsExecutor&) = delete;

@@ -59,6 +59,9 @@ struct LaunchSpec {
   std::vector<HostSpec> hosts;
   std::vector<ProcessSpec> processes;
   std::optional<DiscoveryServerSpec> discovery_server;  // absent: simple (multicast) discovery
+  // security: {dir: PATH} — DDS Security (deploy/security/make-certs.sh output; relative to the
+  // launch file's folder); process P runs with the identity PATH/P. Empty: no security.
+  std::string security_dir;
 
   const HostSpec* find_host(const std::string& name) const;
   const ProcessSpec* find_process(const std::string& name) const;
