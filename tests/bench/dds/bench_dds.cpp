@@ -14,6 +14,11 @@
 //            (tests/distributed's NetnsLab), profile "udp_only": UDPv4, kernel network stack.
 //            Needs CAP_NET_ADMIN/CAP_SYS_ADMIN; skipped with the reason otherwise. This phase
 //            runs in a second bench_dds process started inside namespace a.
+//   shm_secure/..., udp_secure/...  the same, nsteer path only, both ends with DDS Security
+//            (each phase a bench_dds process of its own)
+//            (the identity "bench" of a deploy/security/make-certs.sh folder the benchmark makes
+//            in a temporary folder; governance: discovery and data encrypted, AES-GCM-GMAC):
+//            what authentication, access control and encryption add to a hop.
 // Run: build-cc/bin/bench_dds [--benchmark_filter=...]   (from any directory; domain 230 or
 // $BENCH_DDS_DOMAIN; QoS file <source>/deploy/qos/nsteer.xml or $BENCH_DDS_QOS_FILE).
 #include <signal.h>
@@ -91,8 +96,9 @@ class BarePong final : public fdds::DataReaderListener {
 // This end of all four ping-pongs.
 class Pinger {
  public:
-  Pinger(int domain, const std::string& qos_file, const std::string& profile)
-      : executor_(options(domain, qos_file, profile)),
+  // security_identity: empty, or a make-certs.sh identity folder for the nsteer path.
+  Pinger(int domain, const std::string& qos_file, const std::string& profile, const std::string& security_identity)
+      : executor_(options(domain, qos_file, profile, security_identity)),
         bare_(domain, qos_file, profile),
         bare_twist_pong_(box_[2]),
         bare_image_pong_(box_[3]) {
@@ -115,7 +121,8 @@ class Pinger {
   }
 
   // Waits until every ping writer and pong reader matched the echo.
-  bool wait_matched(std::chrono::seconds timeout) {
+  // bare_expected false: the echo runs the nsteer path only (the secure phases).
+  bool wait_matched(std::chrono::seconds timeout, bool bare_expected) {
     const auto deadline = SteadyClock::now() + timeout;
     while (SteadyClock::now() < deadline) {
       bool all = true;
@@ -126,7 +133,7 @@ class Pinger {
       fdds::PublicationMatchedStatus s;
       for (auto* w : {bare_twist_, bare_image_}) {
         w->get_publication_matched_status(s);
-        all = all && s.current_count > 0;
+        all = all && (!bare_expected || s.current_count > 0);
       }
       if (all) {
         std::this_thread::sleep_for(std::chrono::milliseconds(500));  // readers' side of matching too
@@ -163,8 +170,10 @@ class Pinger {
   }
 
  private:
-  static dds::ExecutorOptions options(int domain, const std::string& qos_file, const std::string& profile) {
+  static dds::ExecutorOptions options(int domain, const std::string& qos_file, const std::string& profile,
+                                      const std::string& security_identity) {
     dds::ExecutorOptions o;
+    o.security_identity = security_identity;
     o.domain = domain;
     o.qos_file = qos_file;
     o.participant_profile = profile;
@@ -231,10 +240,13 @@ void stop(pid_t pid) {
   ::waitpid(pid, &status, 0);
 }
 
-// Registers and runs the four benchmarks of one transport against a running echo.
-bool run_phase(const std::string& name, int domain, const std::string& qos_file, const std::string& profile) {
-  Pinger pinger(domain, qos_file, profile);
-  if (!pinger.wait_matched(std::chrono::seconds(20))) {
+// Registers and runs the benchmarks of one transport against a running echo: all four, or with
+// security the two of the nsteer path.
+bool run_phase(const std::string& name, int domain, const std::string& qos_file, const std::string& profile,
+               const std::string& security_identity = {}) {
+  const bool secure = !security_identity.empty();
+  Pinger pinger(domain, qos_file, profile, security_identity);
+  if (!pinger.wait_matched(std::chrono::seconds(20), !secure)) {
     std::fprintf(stderr, "bench_dds: %s: the echo did not match within 20 s\n", name.c_str());
     return false;
   }
@@ -248,6 +260,7 @@ bool run_phase(const std::string& name, int domain, const std::string& qos_file,
                {"nsteer/us_image_64k", 1, 1000},
                {"bare/us_image_64k", 3, 1000}};
   for (const auto& c : cases) {
+    if (secure && std::string(c.label).starts_with("bare/")) continue;
     benchmark::RegisterBenchmark((name + "/" + c.label).c_str(), hop, &pinger, c.which)
         ->UseManualTime()
         ->Iterations(c.iterations)
@@ -268,25 +281,54 @@ int run(int argc, char** argv) {
   const std::string echo = (fs::path(self).parent_path() / "bench_dds_echo").string();
   const std::vector<std::string> echo_args{echo,         "--domain", std::to_string(domain),
                                            "--qos-file", qos_file,   "--profile"};
-  const char* phase = std::getenv("BENCH_DDS_PHASE");
-  if (phase != nullptr && std::string(phase) == "udp") {
+  const char* phase_env = std::getenv("BENCH_DDS_PHASE");
+  const std::string phase = phase_env != nullptr ? phase_env : "";
+  const char* identity_env = std::getenv("BENCH_DDS_IDENTITY");
+  const std::string identity = identity_env != nullptr ? identity_env : "";
+  if (phase == "udp") {
     // The second process, started below inside namespace a: its participants never see the
     // shared-memory phase's.
     return run_phase("udp", domain, qos_file, "udp_only") ? 0 : 1;
   }
+  if (phase == "udp_secure") return run_phase("udp_secure", domain, qos_file, "udp_only", identity) ? 0 : 1;
+  if (phase == "shm_secure") return run_phase("shm_secure", domain, qos_file, "default", identity) ? 0 : 1;
 
-  // Same host: shared memory.
-  {
-    std::vector<std::string> a = echo_args;
+  // The identity both ends of the secure phases use, made now and removed at the end.
+  const fs::path certs = fs::temp_directory_path() / ("bench_dds_certs_" + std::to_string(::getpid()));
+  const std::string make_certs = std::string(NSTEER_SOURCE_DIR) + "/deploy/security/make-certs.sh " +
+                                 certs.string() + " --components bench > /dev/null";
+  if (std::system(make_certs.c_str()) != 0) throw std::runtime_error("failed: " + make_certs);
+  struct Cleanup {
+    fs::path dir;
+    ~Cleanup() { fs::remove_all(dir); }
+  } cleanup{certs};
+  const std::string bench_identity = (certs / "bench").string();
+  const std::vector<std::string> secure_env{"/usr/bin/env", "NSTEER_SECURITY_IDENTITY=" + bench_identity};
+
+  // Same host: shared memory, without and with security. Google Benchmark runs once per
+  // process, so the secure phase is this program again (BENCH_DDS_PHASE=shm_secure).
+  for (const bool secure : {false, true}) {
+    std::vector<std::string> a = secure ? secure_env : std::vector<std::string>{};
+    a.insert(a.end(), echo_args.begin(), echo_args.end());
     a.push_back("default");
     const pid_t pid = spawn(a);
-    const bool ok = run_phase("shm", domain, qos_file, "default");
+    bool ok = false;
+    if (secure) {
+      std::vector<std::string> me{"/usr/bin/env", "BENCH_DDS_PHASE=shm_secure", "BENCH_DDS_IDENTITY=" + bench_identity,
+                                  self};
+      me.insert(me.end(), args.begin() + 1, args.end());
+      int status = 0;
+      ::waitpid(spawn(me), &status, 0);
+      ok = WIFEXITED(status) && WEXITSTATUS(status) == 0;
+    } else {
+      ok = run_phase("shm", domain, qos_file, "default");
+    }
     stop(pid);
     if (!ok) return 1;
   }
 
   // Two network namespaces: UDP through the kernel and a bridge. The echo runs in b, this
-  // program again (BENCH_DDS_PHASE=udp, same benchmark flags) in a.
+  // program again (BENCH_DDS_PHASE=udp or udp_secure, same benchmark flags) in a.
   std::string why;
   auto lab = testing::NetnsLab::create({{"a", "10.232.0.1"}, {"b", "10.232.0.2"}}, {.multicast = true}, &why);
   if (!lab) {
@@ -299,18 +341,22 @@ int run(int argc, char** argv) {
     a.insert(a.end(), ns_argv.begin(), ns_argv.end());
     return a;
   };
-  std::vector<std::string> e = echo_args;
-  e.push_back("udp_only");
-  const pid_t echo_pid = spawn(in_ns("b", e));
-  std::vector<std::string> me{"/usr/bin/env", "BENCH_DDS_PHASE=udp", self};
-  me.insert(me.end(), args.begin() + 1, args.end());
-  const pid_t me_pid = spawn(in_ns("a", me));
-  int status = 0;
-  ::waitpid(me_pid, &status, 0);
-  stop(echo_pid);
-  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
-    std::fprintf(stderr, "bench_dds: the udp phase failed (status %d)\n", status);
-    return 1;
+  for (const bool secure : {false, true}) {
+    std::vector<std::string> e = secure ? secure_env : std::vector<std::string>{};
+    e.insert(e.end(), echo_args.begin(), echo_args.end());
+    e.push_back("udp_only");
+    const pid_t echo_pid = spawn(in_ns("b", e));
+    std::vector<std::string> me{"/usr/bin/env", std::string("BENCH_DDS_PHASE=") + (secure ? "udp_secure" : "udp"),
+                                "BENCH_DDS_IDENTITY=" + bench_identity, self};
+    me.insert(me.end(), args.begin() + 1, args.end());
+    const pid_t me_pid = spawn(in_ns("a", me));
+    int status = 0;
+    ::waitpid(me_pid, &status, 0);
+    stop(echo_pid);
+    if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+      std::fprintf(stderr, "bench_dds: the %s phase failed (status %d)\n", secure ? "udp_secure" : "udp", status);
+      return 1;
+    }
   }
   return 0;
 }
