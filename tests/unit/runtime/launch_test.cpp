@@ -88,6 +88,20 @@ TEST_F(LaunchFile, OnExitChoosesWhatAProcessExitMeans) {
             std::string::npos);
 }
 
+TEST_F(LaunchFile, SecurityDirIsResolvedFromTheLaunchFilesFolder) {
+  EXPECT_TRUE(load_launch_file(write(kGood)).security_dir.empty());
+  const std::string file = write(std::string(kGood) + "security: {dir: ../certs}\n");
+  const auto expected = std::filesystem::weakly_canonical(std::filesystem::path(file).parent_path() / ".." / "certs");
+  EXPECT_EQ(load_launch_file(file).security_dir, expected.string());
+  EXPECT_EQ(load_launch_file(write(std::string(kGood) + "security: {dir: /etc/nsteer/security}\n")).security_dir,
+            "/etc/nsteer/security");
+  EXPECT_NE(error_of(std::string(kGood) + "security: {}\n").find("'security.dir' is required"), std::string::npos)
+      << error_of(std::string(kGood) + "security: {}\n");
+  EXPECT_NE(error_of(std::string(kGood) + "security: {dir: x, folder: y}\n").find("unknown key 'security.folder'"),
+            std::string::npos)
+      << error_of(std::string(kGood) + "security: {dir: x, folder: y}\n");
+}
+
 TEST_F(LaunchFile, BadFilesNameLineAndKey) {
   auto replace = [](std::string s, const std::string& from, const std::string& to) {
     s.replace(s.find(from), from.size(), to);
