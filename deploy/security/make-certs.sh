@@ -96,9 +96,12 @@ sign_document() {  # $1 xml -> $1 with .p7s: S/MIME, clear-signed by the CA, as 
   openssl smime -sign -text -in "$1" -out "${1%.xml}.p7s" -signer "$OUT/ca.pem" -inkey "$OUT/ca/ca.key"
 }
 
-# Governance: no unauthenticated participant joins; discovery, liveliness, submessages and
-# payloads of every topic are encrypted; every reader and writer is checked against the
-# permissions.
+# Governance: no unauthenticated participant joins; discovery (SEDP), liveliness and the
+# payload of every topic are encrypted and authenticated (AES-GCM); every reader and writer is
+# checked against the permissions. Submessages are not protected a second time
+# (metadata_protection_kind NONE): with ENCRYPT the whole simulated system (14 processes,
+# images at 9 Hz) no longer kept its deadlines on the 2-core development machine, and the
+# payloads, the part that matters, stay encrypted (deploy/README.md, "DDS Security").
 cat > "$OUT/governance.xml" <<XML
 <?xml version="1.0" encoding="UTF-8"?>
 <!-- nsteer domain governance (make-certs.sh) -->
@@ -120,7 +123,7 @@ cat > "$OUT/governance.xml" <<XML
           <enable_liveliness_protection>true</enable_liveliness_protection>
           <enable_read_access_control>true</enable_read_access_control>
           <enable_write_access_control>true</enable_write_access_control>
-          <metadata_protection_kind>ENCRYPT</metadata_protection_kind>
+          <metadata_protection_kind>NONE</metadata_protection_kind>
           <data_protection_kind>ENCRYPT</data_protection_kind>
         </topic_rule>
       </topic_access_rules>
