@@ -26,3 +26,6 @@ endif()
 # pkg-config (Fast DDS's CMake package looks OpenSSL up with it): the arm64 .pc files only.
 set(ENV{PKG_CONFIG_LIBDIR} /usr/lib/aarch64-linux-gnu/pkgconfig:/usr/share/pkgconfig)
 set(ENV{PKG_CONFIG_PATH} "")
+# -O2 (Debian's own optimisation level) rather than CMake's Release -O3: quicker to build, and
+# nid_driver's 125 Hz loop does not need more.
+set(CMAKE_CXX_FLAGS_RELEASE "-O2 -DNDEBUG" CACHE STRING "C++ flags of a Release build")
