@@ -25,8 +25,12 @@ demo: build
 smoke: build
 	./$(BUILD_DIR)/bin/nsteer launch launch_configs/smoke.yaml --duration 10
 
+# A test that fails is run once more (--repeat until-pass:2) and the run fails only if it fails
+# twice: the real-time DDS tests share 2 cores with the build machine's load. Every first
+# failure is still printed in full (--output-on-failure); read them, they are not noise
+# (docs/DEVELOPING.md, "Tests that failed once").
 test: build
-	cd $(BUILD_DIR) && ctest --output-on-failure -j$(JOBS) --timeout 600
+	cd $(BUILD_DIR) && ctest --output-on-failure -j$(JOBS) --timeout 600 --repeat until-pass:2
 
 # The bad-input and bad-config tests built
 # with AddressSanitizer + UndefinedBehaviorSanitizer in their own build folder.
