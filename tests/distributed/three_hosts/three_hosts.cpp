@@ -47,8 +47,7 @@ fs::path write_short_launch_file(const fs::path& dir, int domain, Discovery disc
   return file;
 }
 
-}  // namespace
-
+// The ELF machine of an executable: 62 (x86-64), 183 (AArch64); -1 when it is not an ELF file.
 int elf_machine(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   unsigned char header[20] = {};
@@ -56,6 +55,8 @@ int elf_machine(const std::string& path) {
   if (header[0] != 0x7f || header[1] != 'E' || header[2] != 'L' || header[3] != 'F') return -1;
   return header[18] | (header[19] << 8);  // e_machine, little-endian (EI_DATA 1 on both)
 }
+
+}  // namespace
 
 void run_three_host_insertion(Discovery discovery, PiShare pi) {
   const bool ds = discovery == Discovery::discovery_server;

@@ -3,8 +3,6 @@
 // it. Shared by the multicast and the discovery-server variants.
 #pragma once
 
-#include <string>
-
 namespace nsteer::testing {
 
 enum class Discovery {
@@ -24,8 +22,5 @@ enum class PiShare {
 // the cell_pc share ends by itself with exit code 0 and the targeting error, the us_pc and rpi
 // shares ran throughout and stop cleanly.
 void run_three_host_insertion(Discovery discovery, PiShare pi = PiShare::native);
-
-// The ELF machine of an executable: 62 (x86-64), 183 (AArch64); -1 when it is not an ELF file.
-int elf_machine(const std::string& path);
 
 }  // namespace nsteer::testing
