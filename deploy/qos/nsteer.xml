@@ -379,5 +379,44 @@
       </qos>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_reader>
+
+    <!-- operator_command: system/command (START, STOP, RETRACT, RESET, recorder control). Reliable
+         and a history of 32 at both ends, so a STOP followed at once by a RESET is delivered as two
+         commands (with keep last 1 the STOP could be overwritten before it was taken). No deadline:
+         operator commands are rare by nature. -->
+    <data_writer profile_name="operator_command">
+      <topic>
+        <historyQos>
+          <kind>KEEP_LAST</kind>
+          <depth>32</depth>
+        </historyQos>
+      </topic>
+      <qos>
+        <reliability>
+          <kind>RELIABLE</kind>
+        </reliability>
+        <durability>
+          <kind>VOLATILE</kind>
+        </durability>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_writer>
+    <data_reader profile_name="operator_command">
+      <topic>
+        <historyQos>
+          <kind>KEEP_LAST</kind>
+          <depth>32</depth>
+        </historyQos>
+      </topic>
+      <qos>
+        <reliability>
+          <kind>RELIABLE</kind>
+        </reliability>
+        <durability>
+          <kind>VOLATILE</kind>
+        </durability>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_reader>
   </profiles>
 </dds>

@@ -36,7 +36,7 @@ struct Rig {
     p.port = 0;
     console = &sim.add<ConsoleNode>({"console", "console", "", "test"}, p);
     auto& probe = sim.make_context({"probe", "test", "", "test"});
-    probe.subscribe<nsteer::system::Command>("system/command", runtime::Qos::command,
+    probe.subscribe<nsteer::system::Command>("system/command", runtime::Qos::operator_command,
                                              [this](const nsteer::system::Command& c) { commands.push_back(c); });
     sim.run_for(kMs);  // on_start: the server listens
     client = std::make_unique<httplib::Client>("127.0.0.1", console->port());

@@ -63,7 +63,7 @@ struct Rig {
     target = probe->writer<nsteer::imaging::Target>("imaging/target", runtime::Qos::state);
     estimate = probe->writer<nsteer::estimation::NeedleEstimate>("estimation/needle", runtime::Qos::state);
     event = probe->writer<nsteer::system::Event>("system/event", runtime::Qos::event);
-    probe->subscribe<nsteer::system::Command>("system/command", runtime::Qos::command,
+    probe->subscribe<nsteer::system::Command>("system/command", runtime::Qos::operator_command,
                                               [this](const nsteer::system::Command& c) { commands.push_back(c); });
   }
 

@@ -57,7 +57,7 @@ class FakeSystem : public runtime::Node {
     estimate_out_ = ctx.writer<estimation::NeedleEstimate>("estimation/needle", runtime::Qos::state);
     wrench_out_ = ctx.writer<sensing::Wrench>("sensing/wrench", runtime::Qos::sensor);
     heartbeat_out_ = ctx.writer<system::Heartbeat>("system/heartbeat", runtime::Qos::heartbeat);
-    ctx.subscribe<system::Command>("system/command", runtime::Qos::command,
+    ctx.subscribe<system::Command>("system/command", runtime::Qos::operator_command,
                                    [this](const system::Command& c) { on_command(c); });
     // Speckle backgrounds, made once (seeded): a frame is a background plus the target.
     std::mt19937_64 rng(7);

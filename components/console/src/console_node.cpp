@@ -132,7 +132,7 @@ ConsoleNode::ConsoleNode(runtime::Context& ctx, const Params& params)
   ctx.subscribe<system::Heartbeat>("system/heartbeat", Qos::heartbeat,
                                    [this](const system::Heartbeat& m) { model_.on_heartbeat(m, ctx_.now()); });
   ctx.subscribe<system::Event>("system/event", Qos::event, [this](const system::Event& m) { model_.on_event(m); });
-  command_out_ = ctx.writer<system::Command>("system/command", Qos::command);
+  command_out_ = ctx.writer<system::Command>("system/command", Qos::operator_command);
 
   ctx.every(kDrainPeriod, [this] { drain_commands(); });
   ctx.every(kRefusalPeriod, [this] { report_refusals(); });

@@ -84,7 +84,8 @@ Nanos clock_offset() {
 Nanos clock_now() { return runtime::wall_clock_now() + clock_offset(); }
 
 constexpr runtime::Qos kAllQos[] = {runtime::Qos::sensor, runtime::Qos::state, runtime::Qos::command,
-                                    runtime::Qos::image,  runtime::Qos::event, runtime::Qos::heartbeat};
+                                    runtime::Qos::image,  runtime::Qos::event, runtime::Qos::heartbeat,
+                                    runtime::Qos::operator_command};
 
 system::NodeState to_idl(runtime::NodeState s) {
   switch (s) {

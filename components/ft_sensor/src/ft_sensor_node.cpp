@@ -104,7 +104,7 @@ FtSensorNode::FtSensorNode(runtime::Context& ctx, const Params& params, std::uni
       sim->on_truth(t.stamp(), w, msgs::to_eigen(t.X_0_nid()));
     });
   }
-  ctx.subscribe<nsteer::system::Command>("system/command", runtime::Qos::command, [this](const nsteer::system::Command& c) {
+  ctx.subscribe<nsteer::system::Command>("system/command", runtime::Qos::operator_command, [this](const nsteer::system::Command& c) {
     if (!c.target_node().empty() && c.target_node() != ctx_.info().name) return;
     if (c.kind() == nsteer::system::CommandKind::COMMAND_RESET && c.argument() == "bias") {
       backend_->bias(ctx_.now());

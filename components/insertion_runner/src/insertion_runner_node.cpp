@@ -51,7 +51,7 @@ InsertionRunnerNode::Params InsertionRunnerNode::Params::load(runtime::ParamRead
 }
 
 InsertionRunnerNode::InsertionRunnerNode(runtime::Context& ctx, const Params& params) : ctx_(ctx), params_(params) {
-  command_out_ = ctx.writer<nsteer::system::Command>("system/command", runtime::Qos::command);
+  command_out_ = ctx.writer<nsteer::system::Command>("system/command", runtime::Qos::operator_command);
   ctx.subscribe<nsteer::system::Heartbeat>("system/heartbeat", runtime::Qos::heartbeat,
                                            [this](const nsteer::system::Heartbeat& hb) { states_[hb.node()] = hb.state(); });
   ctx.subscribe<nsteer::control::ControllerStatus>(

@@ -107,7 +107,7 @@ NidDriverNode::NidDriverNode(runtime::Context& ctx, const Params& params, std::u
   state_out_ = ctx.writer<nsteer::actuation::NidState>("actuation/nid_state", runtime::Qos::state);
   ctx.subscribe<nsteer::control::NidCommand>("control/nid_command", runtime::Qos::command,
                                              [this](const nsteer::control::NidCommand& c) { on_nid_command(c); });
-  ctx.subscribe<nsteer::system::Command>("system/command", runtime::Qos::command,
+  ctx.subscribe<nsteer::system::Command>("system/command", runtime::Qos::operator_command,
                                          [this](const nsteer::system::Command& c) { on_command(c); });
   ctx.every(runtime::from_seconds(1.0 / params_.rate), [this] { tick(); });
 }

@@ -75,7 +75,7 @@ PhantomMotionNode::PhantomMotionNode(runtime::Context& ctx, const Params& params
 PhantomMotionNode::PhantomMotionNode(runtime::Context& ctx, const Params& params, std::unique_ptr<PhantomArm> arm)
     : ctx_(ctx), params_(params), arm_(std::move(arm)), motion_(Eigen::Vector3d::Zero(), params.magnitude, params.period) {
   state_out_ = ctx.writer<nsteer::actuation::RobotState>("actuation/phantom_state", runtime::Qos::state);
-  ctx.subscribe<nsteer::system::Command>("system/command", runtime::Qos::command,
+  ctx.subscribe<nsteer::system::Command>("system/command", runtime::Qos::operator_command,
                                          [this](const nsteer::system::Command& c) { on_command(c); });
   ctx.every(runtime::from_seconds(1.0 / params_.rate), [this] { tick(); });
 }

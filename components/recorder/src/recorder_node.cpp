@@ -58,7 +58,7 @@ RecorderNode::RecorderNode(runtime::Context& ctx, const Params& params) : ctx_(c
   o.filter.include = params_.topics;
   o.filter.exclude = params_.exclude;
   recorder_ = std::make_unique<Recorder>(o);
-  ctx_.subscribe<system::Command>("system/command", runtime::Qos::command,
+  ctx_.subscribe<system::Command>("system/command", runtime::Qos::operator_command,
                                   [this](const system::Command& c) { on_command(c); });
   ctx_.every(runtime::from_seconds(0.1), [this] { check(); });
 }

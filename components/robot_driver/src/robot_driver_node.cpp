@@ -99,7 +99,7 @@ RobotDriverNode::RobotDriverNode(runtime::Context& ctx, const Params& params, st
   state_out_ = ctx.writer<nsteer::actuation::RobotState>("actuation/robot_state", runtime::Qos::state);
   ctx.subscribe<nsteer::control::RobotTwist>("control/robot_twist", runtime::Qos::command,
                                              [this](const nsteer::control::RobotTwist& t) { on_twist(t); });
-  ctx.subscribe<nsteer::system::Command>("system/command", runtime::Qos::command,
+  ctx.subscribe<nsteer::system::Command>("system/command", runtime::Qos::operator_command,
                                          [this](const nsteer::system::Command& c) { on_command(c); });
   ctx.every(runtime::from_seconds(1.0 / params_.rate), [this] { tick(); });
 }

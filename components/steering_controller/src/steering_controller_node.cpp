@@ -240,7 +240,7 @@ SteeringControllerNode::SteeringControllerNode(runtime::Context& ctx, const Para
     ctx.subscribe<nsteer::sensing::TipPose>("sensing/tip_pose", runtime::Qos::sensor,
                                             [this](const nsteer::sensing::TipPose& m) { on_tip_pose(m); });
   }
-  ctx.subscribe<nsteer::system::Command>("system/command", runtime::Qos::command,
+  ctx.subscribe<nsteer::system::Command>("system/command", runtime::Qos::operator_command,
                                          [this](const nsteer::system::Command& c) { on_command(c); });
   ctx.every(runtime::from_seconds(1.0 / params_.rate), [this] { tick(); });
 }

@@ -15,6 +15,7 @@ namespace {
 constexpr std::pair<Qos, std::string_view> kQosNames[] = {
     {Qos::sensor, "sensor"}, {Qos::state, "state"}, {Qos::command, "command"},
     {Qos::image, "image"},   {Qos::event, "event"}, {Qos::heartbeat, "heartbeat"},
+    {Qos::operator_command, "operator_command"},
 };
 }  // namespace
 

@@ -108,7 +108,7 @@ TEST(FtSensorNode, BiasOnOperatorCommand) {
   p.bias_on_start = false;
   sim.add<FtSensorNode>({"ft", "ft_sensor", "ati_netft", ""}, p, std::make_unique<ScriptedBackend>(log, FtReading{}));
   auto& op = sim.make_context({"op", "test", "", ""});
-  auto cmd = op.writer<nsteer::system::Command>("system/command", runtime::Qos::command);
+  auto cmd = op.writer<nsteer::system::Command>("system/command", runtime::Qos::operator_command);
   sim.run_for(kMs);
   EXPECT_EQ(log.biases, 0);
   nsteer::system::Command c;

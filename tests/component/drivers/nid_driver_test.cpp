@@ -75,7 +75,7 @@ struct NodeHarness {
     sim.add<NidDriverNode>({"nid", "nid_driver", "gertbot", ""}, p, std::move(b));
     auto& ctx = sim.make_context({"controller", "test", "", ""});
     command = ctx.writer<nsteer::control::NidCommand>("control/nid_command", runtime::Qos::command);
-    system = ctx.writer<nsteer::system::Command>("system/command", runtime::Qos::command);
+    system = ctx.writer<nsteer::system::Command>("system/command", runtime::Qos::operator_command);
   }
   void send(double v, double w, runtime::Nanos valid_for, runtime::Nanos stamp = -1) {
     nsteer::control::NidCommand c;
@@ -352,7 +352,7 @@ TEST(NidDriverGertbot, EndToEndAgainstTheFakeBoard) {
   sim.add<NidDriverNode>({"nid", "nid_driver", "gertbot", ""}, p);
   auto& ctx = sim.make_context({"controller", "test", "", ""});
   auto cmd = ctx.writer<nsteer::control::NidCommand>("control/nid_command", runtime::Qos::command);
-  auto sys = ctx.writer<nsteer::system::Command>("system/command", runtime::Qos::command);
+  auto sys = ctx.writer<nsteer::system::Command>("system/command", runtime::Qos::operator_command);
   ASSERT_TRUE(drivers_test::run_realtime_until(sim, [&] {
     return !out.got.empty() && out.got.back().mode() == NidMode::NID_IDLE;
   }));

@@ -66,7 +66,7 @@ struct NodeHarness {
     sim.add<RobotDriverNode>({"ur3", "robot_driver", "ur", ""}, p, std::move(a));
     auto& ctx = sim.make_context({"controller", "test", "", ""});
     twist = ctx.writer<nsteer::control::RobotTwist>("control/robot_twist", runtime::Qos::command);
-    command = ctx.writer<nsteer::system::Command>("system/command", runtime::Qos::command);
+    command = ctx.writer<nsteer::system::Command>("system/command", runtime::Qos::operator_command);
   }
   void send_twist(double vx, runtime::Nanos valid_for, runtime::Nanos stamp = -1) {
     nsteer::control::RobotTwist t;
@@ -255,7 +255,7 @@ TEST(RobotDriverUr, EndToEndAgainstTheFakeController) {
   sim.add<RobotDriverNode>({"ur3", "robot_driver", "ur", ""}, p);
   auto& ctx = sim.make_context({"controller", "test", "", ""});
   auto twist = ctx.writer<nsteer::control::RobotTwist>("control/robot_twist", runtime::Qos::command);
-  auto cmd = ctx.writer<nsteer::system::Command>("system/command", runtime::Qos::command);
+  auto cmd = ctx.writer<nsteer::system::Command>("system/command", runtime::Qos::operator_command);
   ASSERT_TRUE(drivers_test::run_realtime_until(sim, [&] {
     return !out.got.empty() && out.got.back().mode() == RobotMode::ROBOT_IDLE;
   }));

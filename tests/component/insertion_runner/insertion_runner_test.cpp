@@ -37,7 +37,7 @@ struct Rig {
     hb_out = ctx.writer<nsteer::system::Heartbeat>("system/heartbeat", runtime::Qos::heartbeat);
     status_out = ctx.writer<nsteer::control::ControllerStatus>("control/status", runtime::Qos::state);
     truth_out = ctx.writer<nsteer::sim::SimTruth>("sim/truth", runtime::Qos::state);
-    ctx.subscribe<nsteer::system::Command>("system/command", runtime::Qos::command,
+    ctx.subscribe<nsteer::system::Command>("system/command", runtime::Qos::operator_command,
                                            [this](const nsteer::system::Command& c) { commands.push_back(c); });
     runtime::ParamReader r(params, "<test>", "runner");
     runner = dynamic_cast<InsertionRunnerNode*>(&exec.add_component({"runner", "insertion_runner", "", "sim"}, r));

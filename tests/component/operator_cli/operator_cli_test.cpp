@@ -51,7 +51,7 @@ TEST(OperatorCli, NoReaderExits1AndSaysSo) {
 
 TEST(OperatorCli, EachCommandReachesAReaderWithItsOriginAndTarget) {
   Probe probe(unique_domain());
-  probe.listen<Command>("system/command", runtime::Qos::command);
+  probe.listen<Command>("system/command", runtime::Qos::operator_command);
   char host[256] = {0};
   ::gethostname(host, sizeof host - 1);
   const std::string domain = std::to_string(unique_domain());
@@ -66,7 +66,7 @@ TEST(OperatorCli, EachCommandReachesAReaderWithItsOriginAndTarget) {
     std::string err;
     ASSERT_EQ(run(args, &err), 0) << name << ": " << err;
     const auto got = probe.wait_for<Command>(
-        "system/command", runtime::Qos::command, [&, k = kind](const Command& c) { return c.kind() == k; },
+        "system/command", runtime::Qos::operator_command, [&, k = kind](const Command& c) { return c.kind() == k; },
         5s);
     ASSERT_TRUE(got.has_value()) << name << " not received";
     EXPECT_EQ(got->origin(), std::string("cli@") + host);

@@ -74,7 +74,7 @@ TEST(SteeringControllerComponent, PhasesAndStalenessOverDds) {
   start.stamp(runtime::wall_clock_now());
   start.kind(nsteer::system::COMMAND_START);
   start.origin("test");
-  probe.publish("system/command", Qos::command, start);
+  probe.publish("system/command", Qos::operator_command, start);
   const auto armed = probe.wait_for<nsteer::control::ControllerStatus>(
       "control/status", Qos::state,
       [](const nsteer::control::ControllerStatus& s) {

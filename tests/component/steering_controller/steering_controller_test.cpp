@@ -91,7 +91,7 @@ class World {
     estimate_ = ctx_.writer<estimation::NeedleEstimate>("estimation/needle", runtime::Qos::state);
     target_ = ctx_.writer<imaging::Target>("imaging/target", runtime::Qos::state);
     tip_ = ctx_.writer<sensing::TipPose>("sensing/tip_pose", runtime::Qos::sensor);
-    command_ = ctx_.writer<nsteer::system::Command>("system/command", runtime::Qos::command);
+    command_ = ctx_.writer<nsteer::system::Command>("system/command", runtime::Qos::operator_command);
     ctx_.subscribe<nsteer::control::RobotTwist>("control/robot_twist", runtime::Qos::command,
                                                 [this](const nsteer::control::RobotTwist& m) {
                                                   twist_ = m;

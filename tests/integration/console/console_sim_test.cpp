@@ -127,7 +127,7 @@ TEST(ConsoleSim, PageOnTheSimulatedSystemOverDds) {
 
   Probe probe(domain);
   probe.listen<ControllerStatus>("control/status", runtime::Qos::state);
-  probe.listen<nsteer::system::Command>("system/command", runtime::Qos::command);
+  probe.listen<nsteer::system::Command>("system/command", runtime::Qos::operator_command);
 
   // Fast DDS 2.9 here now and then segfaults a process at start-up (controller_kill_test): the
   // launch then stops at once. Such a start is retried (at most 3 starts).

@@ -126,7 +126,7 @@ class FaultGroup {
     auto after = [](std::int64_t t, Phase p) {
       return std::function<bool(const Status&)>([t, p](const Status& s) { return s.stamp() > t && s.phase() == p; });
     };
-    if (!probe_.publish_until<nsteer::system::Command, Status>("system/command", runtime::Qos::command,
+    if (!probe_.publish_until<nsteer::system::Command, Status>("system/command", runtime::Qos::operator_command,
                                                                 command(nsteer::system::CommandKind::COMMAND_RESET),
                                                                 "control/status", runtime::Qos::state,
                                                                 after(t_reset, Phase::PHASE_IDLE), 5s, 200ms)) {
@@ -134,7 +134,7 @@ class FaultGroup {
     }
     const std::int64_t t_start = wall_ns();
     const auto armed = probe_.publish_until<nsteer::system::Command, Status>(
-        "system/command", runtime::Qos::command, command(nsteer::system::CommandKind::COMMAND_START), "control/status",
+        "system/command", runtime::Qos::operator_command, command(nsteer::system::CommandKind::COMMAND_START), "control/status",
         runtime::Qos::state,
         [t_start](const Status& s) { return s.stamp() > t_start && s.phase() != Phase::PHASE_IDLE; }, 5s, 300ms);
     if (!armed) return false;
@@ -197,7 +197,7 @@ class FaultGroup {
   }
   // Publishes an operator command (STOP, RETRACT, ...) once. The controller's command reader
   // keeps the last sample only: wait for its effect before sending the next one.
-  bool send(nsteer::system::CommandKind kind) { return probe_.publish("system/command", runtime::Qos::command, command(kind)); }
+  bool send(nsteer::system::CommandKind kind) { return probe_.publish("system/command", runtime::Qos::operator_command, command(kind)); }
 
   // node name → pid, from the heartbeats received so far (every process runs on this host).
   std::map<std::string, int> pids() const {

@@ -116,7 +116,7 @@ class DdsSoak {
         // RESET right behind would replace the STOP before the controller took it.
         const std::int64_t t_stop = wall_ns();
         if (!group_.probe().publish_until<nsteer::system::Command, Status>(
-                "system/command", runtime::Qos::command, group_.command(nsteer::system::CommandKind::COMMAND_STOP),
+                "system/command", runtime::Qos::operator_command, group_.command(nsteer::system::CommandKind::COMMAND_STOP),
                 "control/status", runtime::Qos::state,
                 [t_stop](const Status& s) { return s.stamp() > t_stop && s.phase() == Phase::PHASE_STOP; },
                 std::chrono::seconds(5), std::chrono::milliseconds(200))) {

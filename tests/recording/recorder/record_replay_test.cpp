@@ -169,7 +169,7 @@ TEST_F(RecordReplay, RecorderComponentFollowsSystemCommandsAndReportsOnSystemEve
   c.kind(system::COMMAND_RECORD_START);
   c.argument(file);
   auto started = probe.publish_until<system::Command, system::Event>(
-      "system/command", Qos::command, c, "system/event", Qos::event,
+      "system/command", Qos::operator_command, c, "system/event", Qos::event,
       [&](const system::Event& e) { return e.text().find("recording to " + file) != std::string::npos; }, 10s);
   ASSERT_TRUE(started.has_value()) << proc->err();
   ASSERT_TRUE(probe.wait_for_readers("sensing/wrench", 1, 10s));
@@ -181,7 +181,7 @@ TEST_F(RecordReplay, RecorderComponentFollowsSystemCommandsAndReportsOnSystemEve
   }
   std::this_thread::sleep_for(200ms);
   c.kind(system::COMMAND_RECORD_PAUSE);
-  probe.publish("system/command", Qos::command, c);
+  probe.publish("system/command", Qos::operator_command, c);
   ASSERT_TRUE(probe.wait_for<system::Event>("system/event", Qos::event,
                                             [](const system::Event& e) { return e.text() == "recorder: paused"; }, 5s));
   for (int k = 0; k < 10; ++k) {
@@ -190,7 +190,7 @@ TEST_F(RecordReplay, RecorderComponentFollowsSystemCommandsAndReportsOnSystemEve
   }
   std::this_thread::sleep_for(200ms);
   c.kind(system::COMMAND_RECORD_RESUME);
-  probe.publish("system/command", Qos::command, c);
+  probe.publish("system/command", Qos::operator_command, c);
   ASSERT_TRUE(probe.wait_for<system::Event>("system/event", Qos::event,
                                             [](const system::Event& e) { return e.text() == "recorder: resumed"; }, 5s));
   for (int k = 0; k < 5; ++k) {
@@ -200,7 +200,7 @@ TEST_F(RecordReplay, RecorderComponentFollowsSystemCommandsAndReportsOnSystemEve
   }
   std::this_thread::sleep_for(300ms);
   c.kind(system::COMMAND_RECORD_STOP);
-  probe.publish("system/command", Qos::command, c);
+  probe.publish("system/command", Qos::operator_command, c);
   ASSERT_TRUE(probe.wait_for<system::Event>(
       "system/event", Qos::event, [](const system::Event& e) { return e.text().find("recorder: stopped") == 0; }, 5s));
 

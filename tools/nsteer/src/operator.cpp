@@ -58,7 +58,7 @@ int send(const std::string& name, CommandKind kind, Args args) {
   eo.handle_signals = false;
   dds::DdsExecutor exec(eo);
   runtime::Context& ctx = exec.make_context({"cli", "cli", "", eo.host});
-  auto writer = ctx.writer<nsteer::system::Command>("system/command", runtime::Qos::command);
+  auto writer = ctx.writer<nsteer::system::Command>("system/command", runtime::Qos::operator_command);
   std::thread loop([&] { exec.run(); });
 
   const auto t0 = std::chrono::steady_clock::now();

@@ -8,7 +8,7 @@
 //   reads  sensing/wrench       nsteer::sensing::Wrench              500 Hz   QoS sensor
 //   reads  system/heartbeat     nsteer::system::Heartbeat            2 Hz/node QoS heartbeat
 //   reads  system/event         nsteer::system::Event                on event QoS event
-//   writes system/command       nsteer::system::Command              on click QoS command
+//   writes system/command       nsteer::system::Command              on click QoS operator_command
 //
 // Threads: the Context callbacks (one thread) keep a ConsoleModel and publish, at
 // state_rate_hz, an immutable Snapshot (state JSON, events, latest frame) that the HTTP threads

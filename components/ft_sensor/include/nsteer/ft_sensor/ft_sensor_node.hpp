@@ -8,7 +8,7 @@
 //   reads  actuation/robot_state nsteer::actuation::RobotState 125 Hz (compensation only) QoS state
 //          X_0_tcp = NID tip frame, for the sensor's orientation in F0
 //   reads  sim/truth            nsteer::sim::SimTruth     (sim backend only)           QoS state
-//   reads  system/command    nsteer::system::Command   on demand                  QoS command
+//   reads  system/command    nsteer::system::Command   on demand                  QoS operator_command
 //          COMMAND_RESET with argument "bias" → bias the sensor at the current load
 // Parameters: Params::load (README.md lists them). Backends: ati_netft (sim: later issue).
 #pragma once

@@ -9,7 +9,7 @@
 //          insertion_velocity, roll_velocity, valid until stamp + valid_for_ns, then the
 //          driver ramps them to zero over stop_time_s by itself (devices::CommandWatchdog) and
 //          moves again only for a command stamped after that stop
-//   reads  system/command        nsteer::system::Command        on demand         QoS command
+//   reads  system/command        nsteer::system::Command        on demand         QoS operator_command
 //          COMMAND_STOP: stop, ignore commands; COMMAND_RESET / COMMAND_START: re-arm after a
 //          fault, latching the measured position and dropping commands stamped before it
 // A device fault (no encoder reply, board error, serial hang-up) is an emergency stop of the

@@ -5,7 +5,7 @@
 //   writes actuation/phantom_state  nsteer::actuation::RobotState  125 Hz (rate_hz)  QoS state
 //          X_0_tcp.p = phantom displacement from its rest pose (m, F0), X_0_tcp.q = identity,
 //          v_0_tcp (m/s, F0); stamp = measurement time
-//   reads  system/command           nsteer::system::Command        on demand        QoS command
+//   reads  system/command           nsteer::system::Command        on demand        QoS operator_command
 //          COMMAND_STOP → the arm decelerates and holds; COMMAND_RESET → motion restarts at rest
 // Parameters: see Params::load (README.md lists them).
 #pragma once

@@ -2,7 +2,7 @@
 // domain to MCAP through a Recorder (its own raw participant) and is driven by operators.
 //
 // @system recorder
-//   reads   system/command  nsteer::system::Command  QoS command   COMMAND_RECORD_START (argument:
+//   reads   system/command  nsteer::system::Command  QoS operator_command   COMMAND_RECORD_START (argument:
 //                           optional output file), _STOP, _PAUSE, _RESUME; target_node empty or
 //                           this node's name
 //   writes  system/event    (through ctx.event)      QoS event     every state change, failures

@@ -9,7 +9,7 @@
 //          v_0_nid, w_0_nid in F0; valid until stamp + valid_for_ns, then the driver ramps the
 //          twist to zero over stop_time_s by itself (devices::CommandWatchdog) and moves again
 //          only for a twist stamped after that stop
-//   reads  system/command         nsteer::system::Command        on demand         QoS command
+//   reads  system/command         nsteer::system::Command        on demand         QoS operator_command
 //          COMMAND_STOP: stop and ignore twists; COMMAND_RESET / COMMAND_START: accept again,
 //          latching the measured pose and dropping any twist stamped before the command
 // A protective stop, emergency stop, controller fault or lost connection latches: twists are

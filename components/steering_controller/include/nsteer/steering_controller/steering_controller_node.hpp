@@ -6,7 +6,7 @@
 //          actuation/robot_state nsteer::actuation::RobotState      125 Hz  QoS state    X_0_tcp = NID tip frame in F0
 //          actuation/nid_state   nsteer::actuation::NidState        125 Hz  QoS state    needle_length_outside (m), roll (rad)
 //          sensing/wrench        nsteer::sensing::Wrench            500 Hz  QoS sensor   force (N, needle base frame)
-//          system/command        nsteer::system::Command            on demand QoS command START / STOP / RETRACT / RESET
+//          system/command        nsteer::system::Command            on demand QoS operator_command START / STOP / RETRACT / RESET
 //   writes control/robot_twist   nsteer::control::RobotTwist        125 Hz  QoS command  v_0_nid (m/s), w_0_nid (rad/s), F0
 //          control/nid_command   nsteer::control::NidCommand        125 Hz  QoS command  insertion (m/s), roll (rad/s)
 //          control/status        nsteer::control::ControllerStatus  125 Hz  QoS state

@@ -13,6 +13,7 @@ enum class Qos {
   image,      // reliable, keep last 2, shared memory on one host
   event,      // reliable, transient local, keep last 100
   heartbeat,  // best effort, liveliness
+  operator_command,  // reliable, keep last 32, no deadline: system/command (STOP then RESET both arrive)
 };
 
 std::string_view to_string(Qos qos);

@@ -34,7 +34,17 @@ inline void expect_readme_lists_topics(const std::string& readme_path,
   for (const auto& d : declared) {
     const std::string row =
         std::string(d.direction == runtime::Direction::write ? "| writes | `" : "| reads | `") + d.topic + "`";
-    EXPECT_NE(text.str().find(row), std::string::npos) << readme_path << " lacks the row \"" << row << "\"";
+    const std::size_t at = text.str().find(row);
+    if (at == std::string::npos) {
+      ADD_FAILURE() << readme_path << " lacks the row \"" << row << "\"";
+      continue;
+    }
+    // The row names the QoS class the code uses, as a cell of its own.
+    const std::size_t end = text.str().find('\n', at);
+    const std::string line = text.str().substr(at, end == std::string::npos ? std::string::npos : end - at);
+    const std::string cell = "| " + std::string(runtime::to_string(d.qos)) + " |";
+    EXPECT_NE(line.find(cell), std::string::npos)
+        << readme_path << ": the row of " << d.topic << " does not give its QoS class \"" << cell << "\": " << line;
   }
 }
 
