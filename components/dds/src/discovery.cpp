@@ -1,4 +1,5 @@
 #include <nsteer/dds/discovery.hpp>
+#include <nsteer/dds/participant_id.hpp>
 
 #include <algorithm>
 #include <set>
@@ -162,8 +163,10 @@ fdds::DomainParticipant* create_participant_with_discovery(int domain, const fdd
   factory_qos.entity_factory().autoenable_created_entities = false;
   factory->set_qos(factory_qos);
   // Discovery callbacks are not status-masked; StatusMask::none() keeps data callbacks away.
+  fdds::DomainParticipantQos chosen = qos;
+  assign_participant_id(chosen, domain);  // never a dead process's shared-memory port
   fdds::DomainParticipant* participant = factory->create_participant(
-      static_cast<fdds::DomainId_t>(domain), qos, &discovery, fdds::StatusMask::none());
+      static_cast<fdds::DomainId_t>(domain), chosen, &discovery, fdds::StatusMask::none());
   factory_qos.entity_factory().autoenable_created_entities = autoenable;
   factory->set_qos(factory_qos);
   if (participant == nullptr) return nullptr;

@@ -1,4 +1,5 @@
 #include <nsteer/dds/executor.hpp>
+#include <nsteer/dds/participant_id.hpp>
 
 #include <algorithm>
 #include <atomic>
@@ -292,6 +293,7 @@ class DdsExecutor::Impl {
     if (options_.domain < 0 || options_.domain > 232) {
       throw std::runtime_error("DDS domain " + std::to_string(options_.domain) + " out of range [0, 232]");
     }
+    assign_participant_id(pqos, options_.domain);  // never a dead process's shared-memory port
     participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(options_.domain), pqos);
     if (participant_ == nullptr) {
       throw std::runtime_error("Fast DDS could not create a participant on domain " +

@@ -3,7 +3,7 @@
 nsteer_add_executable(nsteer_test_relay SOURCES relay_main.cpp relay_node.cpp DEPS nsteer::dds)
 
 # In one process: QoS file errors, callbacks on one thread, timers, stop().
-nsteer_add_test(dds_executor_test SOURCES executor_test.cpp DEPS nsteer::test_support LABELS unit TIMEOUT 60)
+nsteer_add_test(dds_executor_test SOURCES executor_test.cpp participant_id_test.cpp DEPS nsteer::test_support LABELS unit TIMEOUT 60)
 
 # Across processes: round trip, heartbeats, SIGTERM/SIGINT, big images over shared memory and
 # UDP, exit code 2 on configuration errors.

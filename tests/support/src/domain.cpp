@@ -14,6 +14,20 @@ namespace {
 constexpr int kFirstDomain = 100;
 constexpr int kDomainCount = 130;  // [100, 229]: Fast DDS ports stay below 65535 up to 232
 
+// Shared-memory port segments left in /dev/shm by processes of earlier tests on this domain (a
+// SIGKILLed victim, a child killed at a timeout): no live test uses the domain now (its lock is
+// ours), so they are dead, and a port Fast DDS finds dead is removed and recreated while others
+// may still write into the old one (components/dds participant_id.hpp). Default port parameters.
+void remove_dead_shm_ports(int domain) {
+  const long first = 7400 + 250L * domain;
+  for (long port = first; port < first + 250; ++port) {
+    for (const char* suffix : {"", "_el"}) {
+      const std::string name = "/dev/shm/fastrtps_port" + std::to_string(port) + suffix;
+      ::unlink(name.c_str());
+    }
+  }
+}
+
 int claim_domain() {
   const int start = static_cast<int>(::getpid() % kDomainCount);
   for (int k = 0; k < kDomainCount; ++k) {
@@ -21,7 +35,10 @@ int claim_domain() {
     const std::string path = "/tmp/nsteer-test-domain-" + std::to_string(domain) + ".lock";
     const int fd = ::open(path.c_str(), O_CREAT | O_RDWR | O_CLOEXEC, 0666);
     if (fd < 0) continue;
-    if (::flock(fd, LOCK_EX | LOCK_NB) == 0) return domain;  // fd stays open: the lock lives with the process
+    if (::flock(fd, LOCK_EX | LOCK_NB) == 0) {  // fd stays open: the lock lives with the process
+      remove_dead_shm_ports(domain);
+      return domain;
+    }
     ::close(fd);
   }
   throw std::runtime_error(

@@ -18,6 +18,7 @@
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
 #include <nsteer/cli/command.hpp>
+#include <nsteer/dds/participant_id.hpp>
 #include <nsteer/dds/raw_type.hpp>
 #include <nsteer/mcap/reader.hpp>
 
@@ -99,6 +100,7 @@ int replay_main(const Args& all) {
     }
   }
   pq.name("nsteer replay");
+  dds::assign_participant_id(pq, domain);
   fdds::DomainParticipant* participant = factory->create_participant(domain, pq);
   if (participant == nullptr) throw std::runtime_error("Fast DDS could not create a participant on domain " + std::to_string(domain));
   struct Cleanup {
