@@ -106,7 +106,7 @@ TEST(ConsoleNode, DeclaresExactlyTheTopicsItsReadmeLists) {
   const std::string readme = read_file(std::string(src) + "/components/console/README.md");
   ASSERT_FALSE(readme.empty());
   // Rows of the topics table: | `topic` | type | read/write | rate | QoS |
-  const std::regex row(R"(\|\s*`([a-z_]+/[a-z_]+)`\s*\|[^|]*\|\s*(read|write)\s*\|[^|]*\|\s*([a-z]+)\s*\|)");
+  const std::regex row(R"(\|\s*`([a-z_]+/[a-z_]+)`\s*\|[^|]*\|\s*(read|write)\s*\|[^|]*\|\s*([a-z_]+)\s*\|)");
   std::set<std::string> documented;
   for (auto it = std::sregex_iterator(readme.begin(), readme.end(), row); it != std::sregex_iterator(); ++it) {
     documented.insert((*it)[1].str() + " " + (*it)[2].str() + " " + (*it)[3].str());

@@ -118,11 +118,15 @@ ConsoleNode::ConsoleNode(runtime::Context& ctx, const Params& params)
       }
     }
   });
-  ctx.subscribe<imaging::Target>("imaging/target", Qos::state,
+  // The 125 Hz / 20 Hz / 9 Hz state topics are read best effort (class `sensor`: keep last 1,
+  // volatile), which a reliable `state` writer serves too: the console is a display that shows
+  // the newest value, so it sends no ACKNACKs and its writers send it no heartbeats (README.md,
+  // "Measured": the reliable readers' ACKNACKs were a third of its DDS event thread).
+  ctx.subscribe<imaging::Target>("imaging/target", Qos::sensor,
                                  [this](const imaging::Target& m) { model_.on_target(m, ctx_.now()); });
-  ctx.subscribe<control::ControllerStatus>("control/status", Qos::state,
+  ctx.subscribe<control::ControllerStatus>("control/status", Qos::sensor,
                                            [this](const control::ControllerStatus& m) { model_.on_status(m, ctx_.now()); });
-  ctx.subscribe<estimation::NeedleEstimate>("estimation/needle", Qos::state, [this](const estimation::NeedleEstimate& m) {
+  ctx.subscribe<estimation::NeedleEstimate>("estimation/needle", Qos::sensor, [this](const estimation::NeedleEstimate& m) {
     model_.on_estimate(m, ctx_.now());
   });
   if (!params_.force_from_status) {

@@ -23,6 +23,9 @@ namespace {
 using Clock = std::chrono::steady_clock;
 constexpr auto kClientTimeout = std::chrono::seconds(5);  // a viewer that stopped polling for this long is gone
 constexpr std::size_t kMaxClientIdLength = 64;
+// A stream with no new snapshot for this long gets a comment line: a viewer that went away is
+// noticed (the write fails) and its worker thread freed.
+constexpr auto kStreamKeepAlive = std::chrono::milliseconds(1000);
 
 // With a charset the type is not one httplib compresses: its brotli compression of every state
 // document (browsers accept br) took 15 % of a core at 20 Hz; the documents are small and
@@ -126,6 +129,65 @@ HttpServer::HttpServer(HttpOptions options, SharedSnapshot& snapshot, CommandGat
     send_json(res, 200, *state);
   });
 
+  // The state pushed as Server-Sent Events, one `data:` line per snapshot the node publishes
+  // (state_rate_hz): no request per update, no round trip. Each stream holds one worker thread
+  // for as long as the viewer watches, so there are at most max_clients streams (the pool has
+  // 2 max_clients + 4 workers: commands always find one).
+  svr.Get("/api/stream", [this](const httplib::Request& req, httplib::Response& res) {
+    std::string id = req.has_param("client") ? req.get_param_value("client") : req.remote_addr;
+    if (req.has_param("client") && !valid_client_id(id)) {
+      return send_error(res, 400, "client id must be 1-64 of [A-Za-z0-9_-]");
+    }
+    if (!admit_client(id)) {
+      res.set_header("Retry-After", "5");
+      return send_error(res, 503, "too many clients (max_clients " + std::to_string(options_.max_clients) + ")");
+    }
+    if (streams_.fetch_add(1) >= options_.max_clients) {
+      streams_.fetch_sub(1);
+      res.set_header("Retry-After", "5");
+      return send_error(res, 503, "too many streams (max_clients " + std::to_string(options_.max_clients) + ")");
+    }
+    // Counted open while any copy of the provider lives (httplib may copy it): the count drops
+    // once, when the last copy goes with the connection.
+    struct Stream {
+      explicit Stream(std::atomic<std::size_t>& count) : open(count) {}
+      ~Stream() { open.fetch_sub(1); }
+      Stream(const Stream&) = delete;
+      Stream& operator=(const Stream&) = delete;
+      std::atomic<std::size_t>& open;
+      std::uint64_t seen = 0;
+      const std::string* sent = nullptr;  // the document last sent (kept alive by `state`)
+      std::shared_ptr<const std::string> state;
+      bool first = true;
+    };
+    auto stream = std::make_shared<Stream>(streams_);
+    res.status = 200;
+    res.set_header("X-Accel-Buffering", "no");
+    res.set_chunked_content_provider(
+        "text/event-stream",
+        [this, id, stream](std::size_t /*offset*/, httplib::DataSink& sink) {
+          if (stopping_.load()) return false;
+          std::string out;
+          if (stream->first) {
+            stream->first = false;
+            out = "retry: 1000\n\n";  // the browser reconnects after 1 s when the stream breaks
+          }
+          const Snapshot s = snapshot_.wait_newer(stream->seen, kStreamKeepAlive);
+          if (stopping_.load()) return false;
+          admit_client(id);  // a streaming viewer keeps its place
+          if (s.state_json && s.state_json.get() != stream->sent) {
+            stream->state = s.state_json;
+            stream->sent = s.state_json.get();
+            out += "data: ";
+            out += *s.state_json;  // one line: the document is dumped without newlines
+            out += "\n\n";
+          } else if (out.empty()) {
+            out = ":\n\n";  // nothing new: a comment, so a gone viewer is noticed
+          }
+          return sink.write(out.data(), out.size());
+        });
+  });
+
   svr.Get("/api/events", [this](const httplib::Request& req, httplib::Response& res) {
     std::uint64_t since = 0;
     if (req.has_param("since")) {
@@ -214,6 +276,8 @@ void HttpServer::start() {
 }
 
 void HttpServer::stop() {
+  stopping_.store(true);
+  snapshot_.wake_all();  // streams waiting for the next snapshot end now
   server_->stop();
   if (thread_.joinable()) thread_.join();
 }

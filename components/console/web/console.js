@@ -1,5 +1,5 @@
-// nsteer operator console page. Polls /api/state (~20 Hz), fetches a frame from /api/image
-// when its seq changes, draws the tracker overlay and the plots on canvases, and sends
+// nsteer operator console page. Receives the state pushed on /api/stream (Server-Sent Events,
+// ~20 Hz), fetches a frame from /api/image when its seq changes, draws the tracker overlay and the plots on canvases, and sends
 // commands to /api/command. No external resources: everything is served by the console.
 // Every text from the network goes through textContent, never innerHTML.
 'use strict';
@@ -93,7 +93,8 @@
     imagesInFlight++;
     requestedImageSeq = seq;
     try {
-      const r = await fetch('/api/image?seq=' + seq, { cache: 'no-store' });  // that frame while the console keeps it
+      // That frame while the console keeps it; seq < 0: the one the console shows now.
+      const r = await fetch(seq < 0 ? '/api/image' : '/api/image?seq=' + seq, { cache: 'no-store' });
       if (r.ok) {
         const got = Number(r.headers.get('X-Image-Seq'));
         const b = await createImageBitmap(await r.blob());
@@ -342,42 +343,43 @@
     setText('link', text);
   }
 
-  // Requests are pipelined: a new poll every POLL_MS with up to MAX_IN_FLIGHT outstanding, so a
-  // slow link (or a loaded machine) lowers the latency, not the update rate. Only a state newer
-  // than the one shown is shown.
-  const MAX_IN_FLIGHT = 3;
-  let inFlight = 0;
+  // One state document arrived (from the stream or a poll): show it if it is newer than the one shown.
   let shownNow = -Infinity;
+  function onState(s) {
+    const now = performance.now();
+    stats.lastStateAt = now;
+    if (!(s.now > shownNow)) return;
+    shownNow = s.now;
+    state = s;
+    if (s.image) {
+      overlays.set(s.image.seq, s.target);
+      for (const k of overlays.keys()) { if (overlays.size <= 32) break; overlays.delete(k); }
+    }
+    stats.states++;
+    stateTimes.push(now);
+    stats.stateHz = rate(stateTimes, now);
+    stats.imageHz = rate(frameTimes, now);
+    render(state);
+    stats.renderMs = 0.9 * stats.renderMs + 0.1 * (performance.now() - now);
+    setLink(true, 'live');
+    if (state.image && state.image.seq !== shownImageSeq && state.image.seq !== requestedImageSeq && imagesInFlight < 2) {
+      fetchImage(state.image.seq);
+    }
+    else drawImage();
+    if (state.events_last_id !== lastEventId && !eventsInFlight) fetchEvents();
+  }
+
+  // The state is pushed by the console (Server-Sent Events on /api/stream, one document per
+  // snapshot): no request per update. When the stream is refused (503: too many viewers) or
+  // breaks for good, one poll of /api/state says why, and the stream is tried again.
   async function poll() {
-    inFlight++;
     const started = performance.now();
     try {
       const r = await fetch('/api/state?client=' + clientId, { cache: 'no-store' });
       if (r.ok) {
         const s = await r.json();
-        const now = performance.now();
-        stats.fetchMs = 0.9 * stats.fetchMs + 0.1 * (now - started);
-        stats.lastStateAt = now;
-        if (s.now > shownNow) {
-          shownNow = s.now;
-          state = s;
-          if (s.image) {
-            overlays.set(s.image.seq, s.target);
-            for (const k of overlays.keys()) { if (overlays.size <= 32) break; overlays.delete(k); }
-          }
-          stats.states++;
-          stateTimes.push(now);
-          stats.stateHz = rate(stateTimes, now);
-          stats.imageHz = rate(frameTimes, now);
-          render(state);
-          stats.renderMs = 0.9 * stats.renderMs + 0.1 * (performance.now() - now);
-          setLink(true, 'live');
-          if (state.image && state.image.seq !== shownImageSeq && state.image.seq !== requestedImageSeq && imagesInFlight < 2) {
-            fetchImage(state.image.seq);
-          }
-          else drawImage();
-          if (state.events_last_id !== lastEventId && !eventsInFlight) fetchEvents();
-        }
+        stats.fetchMs = 0.9 * stats.fetchMs + 0.1 * (performance.now() - started);
+        onState(s);
       } else {
         const reply = await r.json().catch(() => ({}));
         setLink(false, r.status + ' ' + (reply.error || r.statusText));
@@ -385,11 +387,27 @@
     } catch (err) {
       setLink(false, 'console unreachable');
     }
-    inFlight--;
+  }
+  stats.transport = 'stream';
+  function openStream() {
+    const source = new EventSource('/api/stream?client=' + clientId);
+    source.onmessage = (ev) => {
+      let s;
+      try { s = JSON.parse(ev.data); } catch (err) { return; }
+      onState(s);
+    };
+    source.onerror = () => {
+      if (source.readyState !== EventSource.CLOSED) return;  // the browser reconnects by itself
+      source.close();
+      poll();
+      setTimeout(openStream, 2000);
+    };
   }
   setInterval(() => {
     if (stats.lastStateAt > 0 && performance.now() - stats.lastStateAt > LINK_TIMEOUT_MS) setLink(false, 'NO DATA — connection lost');
-    if (inFlight < MAX_IN_FLIGHT) poll();
   }, POLL_MS);
-  poll();
+  openStream();
+  // The newest frame at once, without waiting for the first state to name one; its overlay
+  // follows with that state.
+  fetchImage(-1);
 })();

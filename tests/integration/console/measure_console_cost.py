@@ -29,12 +29,25 @@ def ticks(pid):
     return int(f[11]) + int(f[12])
 
 
+def wakeups(pid):
+    """Voluntary context switches of every thread of pid (each one a sleep and a wake-up)."""
+    n = 0
+    for t in os.listdir("/proc/%d/task" % pid):
+        try:
+            status = open("/proc/%d/task/%s/status" % (pid, t)).read()
+        except OSError:
+            continue  # the thread ended
+        n += int(status.split("\nvoluntary_ctxt_switches:")[1].split()[0])
+    return n
+
+
 def cpu_percent(pids, seconds):
     a = {p: ticks(p) for p in pids}
+    w = {p: wakeups(p) for p in pids}
     t0 = time.time()
     time.sleep(seconds)
     el = time.time() - t0
-    return {p: 100.0 * (ticks(p) - a[p]) / HZ / el for p in pids}, el
+    return {p: (100.0 * (ticks(p) - a[p]) / HZ / el, (wakeups(p) - w[p]) / el) for p in pids}, el
 
 
 def stream(base, seconds, out):
@@ -71,16 +84,18 @@ def main():
             sys.exit("no console in the launch output:\n" + text)
         idle, el = cpu_percent([pid["console"], pid["monitor"]], seconds)
         print("load %s" % open("/proc/loadavg").read().split()[0])
-        print("console, no client:        %.2f %% of one core over %.1f s" % (idle[pid["console"]], el))
-        print("health_monitor (baseline): %.2f %%" % idle[pid["monitor"]])
+        print("console, no client:        %.2f %% of one core over %.1f s, %.0f wake-ups/s" %
+              (idle[pid["console"]][0], el, idle[pid["console"]][1]))
+        print("health_monitor (baseline): %.2f %%, %.0f wake-ups/s" % idle[pid["monitor"]])
         got = {}
         client = threading.Thread(target=stream, args=(url.group(1), seconds + 2.0, got))
         client.start()
         time.sleep(1.0)
         busy, el = cpu_percent([pid["console"]], seconds)
         client.join()
-        print("console, client streaming: %.2f %% of one core over %.1f s (client: %.1f states/s, %.1f frames/s)" %
-              (busy[pid["console"]], el, got["states_per_s"], got["frames_per_s"]))
+        print("console, client streaming: %.2f %% of one core over %.1f s, %.0f wake-ups/s "
+              "(client: %.1f states/s, %.1f frames/s)" %
+              (busy[pid["console"]][0], el, busy[pid["console"]][1], got["states_per_s"], got["frames_per_s"]))
     finally:
         launch.send_signal(signal.SIGINT)
         launch.wait(timeout=20)

@@ -6,6 +6,9 @@
 // Endpoints (README.md has the JSON):
 //   GET  /, /console.js, /console.css   the page (embedded at build time, or from web_root)
 //   GET  /api/state?client=ID           state document; 503 past max_clients distinct viewers
+//   GET  /api/stream?client=ID          the same documents pushed as Server-Sent Events, one per
+//                                       snapshot (what the page uses); 503 past max_clients viewers
+//                                       or streams
 //   GET  /api/events?since=N            event log entries with id > N
 //   GET  /api/image[?seq=N]             frame N if still kept, else the one shown (paired with its
 //                                       overlay), as JPEG (headers X-Image-Seq, X-Image-Stamp); 404
@@ -13,7 +16,9 @@
 //   POST /api/command                   {"command":"STOP"}; 202 queued, 4xx/5xx refused
 #pragma once
 
+#include <atomic>
 #include <chrono>
+#include <condition_variable>
 #include <cstdint>
 #include <deque>
 #include <map>
@@ -44,17 +49,39 @@ struct Snapshot {
 class SharedSnapshot {
  public:
   void set(Snapshot s) {
-    std::lock_guard lock(mutex_);
-    snapshot_ = std::move(s);
+    {
+      std::lock_guard lock(mutex_);
+      snapshot_ = std::move(s);
+      ++version_;
+    }
+    changed_.notify_all();
   }
   Snapshot get() const {
     std::lock_guard lock(mutex_);
     return snapshot_;
   }
+  // Waits until a snapshot newer than `seen` is published, `timeout` passes or wake_all();
+  // returns the current snapshot and sets `seen` to its version.
+  Snapshot wait_newer(std::uint64_t& seen, std::chrono::milliseconds timeout) const {
+    std::unique_lock lock(mutex_);
+    changed_.wait_for(lock, timeout, [&] { return version_ != seen || woken_; });
+    seen = version_;
+    return snapshot_;
+  }
+  void wake_all() {
+    {
+      std::lock_guard lock(mutex_);
+      woken_ = true;
+    }
+    changed_.notify_all();
+  }
 
  private:
   mutable std::mutex mutex_;
+  mutable std::condition_variable changed_;
   Snapshot snapshot_;
+  std::uint64_t version_ = 0;
+  bool woken_ = false;  // stopping: no more waits
 };
 
 struct HttpOptions {
@@ -85,6 +112,7 @@ class HttpServer {
   int port() const { return port_; }
   bool fell_back() const { return fell_back_; }  // `port` was taken and another one was picked
   std::size_t clients() const;  // distinct viewers seen in the last few seconds
+  std::size_t streams() const { return streams_.load(); }  // open /api/stream connections
 
  private:
   bool admit_client(const std::string& id);  // false past max_clients
@@ -97,6 +125,8 @@ class HttpServer {
   std::thread thread_;
   int port_ = 0;
   bool fell_back_ = false;
+  std::atomic<bool> stopping_{false};
+  std::atomic<std::size_t> streams_{0};
 
   mutable std::mutex clients_mutex_;
   std::map<std::string, std::chrono::steady_clock::time_point> clients_;
