@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <functional>
 #include <future>
 #include <thread>
 
@@ -244,6 +245,96 @@ TEST(ConsoleHttp, TooManyClientsGet503AndStopStillGoesThrough) {
   EXPECT_EQ(rig.post(R"({"command":"STOP"})"), 202) << "commands are never refused for viewers";
   rig.sim.run_for(20 * kMs);
   EXPECT_EQ(rig.commands.size(), 1u);
+}
+
+// Reads /api/stream until `enough` returns true or the stream ends; returns the HTTP status
+// (-1: no response) and collects the documents of the `data:` lines.
+int read_stream(int port, const std::string& client, std::vector<json>& docs, const std::function<bool()>& enough,
+                std::string* content_type = nullptr) {
+  httplib::Client c("127.0.0.1", port);
+  c.set_read_timeout(5, 0);
+  std::string buffer;
+  int status = -1;
+  auto r = c.Get(("/api/stream?client=" + client).c_str(),
+                 [&](const httplib::Response& res) {
+                   status = res.status;
+                   if (content_type) *content_type = res.get_header_value("Content-Type");
+                   return true;
+                 },
+                 [&](const char* data, std::size_t n) {
+                   if (status != 200) return true;  // an error body
+                   buffer.append(data, n);
+                   for (auto end = buffer.find("\n\n"); end != std::string::npos; end = buffer.find("\n\n")) {
+                     const std::string event = buffer.substr(0, end);
+                     buffer.erase(0, end + 2);
+                     if (event.rfind("data: ", 0) == 0) docs.push_back(json::parse(event.substr(6)));
+                   }
+                   return !enough();
+                 });
+  return r ? r->status : status;
+}
+
+TEST(ConsoleHttp, StreamPushesEachNewSnapshotOnce) {
+  ConsoleNode::Params p;
+  p.state_rate = 20.0;
+  Rig rig(p);
+  std::vector<json> docs;
+  std::string type;
+  std::atomic<bool> done{false};
+  std::thread reader([&] {
+    read_stream(rig.console->port(), "streamer", docs, [&] { return docs.size() >= 6; }, &type);
+    done = true;
+  });
+  // 50 ms of simulated time per step: one snapshot each; the viewer gets every one of them.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  int steps = 0;
+  while (!done && std::chrono::steady_clock::now() < deadline) {
+    rig.sim.run_for(50 * kMs);
+    ++steps;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  reader.join();
+  EXPECT_EQ(type, "text/event-stream");
+  ASSERT_GE(docs.size(), 6u);
+  for (std::size_t i = 1; i < docs.size(); ++i) {
+    EXPECT_GT(docs[i]["now"].get<double>(), docs[i - 1]["now"].get<double>()) << "no snapshot sent twice (" << i << ")";
+  }
+  EXPECT_TRUE(docs.back().contains("health"));
+  EXPECT_LE(docs.size(), static_cast<std::size_t>(steps) + 2) << "at most one document per snapshot";
+}
+
+TEST(ConsoleHttp, StreamsPastMaxClientsGet503CommandsPassAndStopEndsThem) {
+  ConsoleNode::Params p;
+  p.max_clients = 2;
+  auto rig = std::make_unique<Rig>(p);
+  const int port = rig->console->port();
+  std::vector<json> a, b, c;
+  std::atomic<int> status_a{0}, status_b{0};
+  std::atomic<std::size_t> na{0}, nb{0};  // documents so far (a, b belong to their reader threads)
+  std::thread ta([&] { status_a = read_stream(port, "a", a, [&] { na = a.size(); return false; }); });
+  std::thread tb([&] { status_b = read_stream(port, "b", b, [&] { nb = b.size(); return false; }); });
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while ((na == 0 || nb == 0) && std::chrono::steady_clock::now() < deadline) {
+    rig->sim.run_for(50 * kMs);
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  ASSERT_GT(na.load(), 0u);
+  ASSERT_GT(nb.load(), 0u);
+  EXPECT_EQ(rig->get("/api/state?client=third"), 503) << "max_clients viewers, streaming";
+  EXPECT_EQ(read_stream(port, "a", c, [] { return true; }), 503) << "a second stream of a viewer is past max streams";
+  EXPECT_TRUE(c.empty());
+  EXPECT_EQ(rig->post(R"({"command":"STOP"})"), 202) << "streams never take the command's worker";
+  rig->sim.run_for(20 * kMs);
+  ASSERT_EQ(rig->commands.size(), 1u);
+  EXPECT_EQ(rig->commands[0].kind(), CommandKind::COMMAND_STOP);
+  // The console stopping ends the open streams at once (their workers are joined).
+  const auto t0 = std::chrono::steady_clock::now();
+  rig.reset();
+  ta.join();
+  tb.join();
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(3));
+  EXPECT_EQ(status_a.load(), 200);
+  EXPECT_EQ(status_b.load(), 200);
 }
 
 TEST(ConsoleHttp, ManyConcurrentClientsWhileTheNodeRuns) {
