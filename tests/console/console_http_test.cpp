@@ -196,7 +196,7 @@ TEST(ConsoleHttp, BadCommandRequestsGetStatusCodesAndNothingReachesTheController
   // ... and it still serves, and a good command goes through.
   EXPECT_EQ(rig.get("/api/state"), 200);
   EXPECT_EQ(rig.post(R"({"command":"RECORD_START","argument":"trial-3"})"), 202);
-  rig.sim.run_for(20 * kMs);
+  rig.sim.run_for(ConsoleNode::kDrainPeriod + kMs);
   ASSERT_EQ(rig.commands.size(), 1u);
   EXPECT_EQ(rig.commands[0].kind(), CommandKind::COMMAND_RECORD_START);
   EXPECT_EQ(rig.commands[0].argument(), "trial-3");
@@ -222,7 +222,7 @@ TEST(ConsoleHttp, TokenOnlyWhenConfigured) {
   rig.sim.run_for(50 * kMs);
   EXPECT_TRUE(rig.commands.empty());
   EXPECT_EQ(rig.post(R"({"command":"START"})", "lab-token-0123456789"), 202);
-  rig.sim.run_for(20 * kMs);
+  rig.sim.run_for(ConsoleNode::kDrainPeriod + kMs);
   ASSERT_EQ(rig.commands.size(), 1u);
   EXPECT_EQ(rig.commands[0].kind(), CommandKind::COMMAND_START);
 }
@@ -243,7 +243,7 @@ TEST(ConsoleHttp, TooManyClientsGet503AndStopStillGoesThrough) {
   ASSERT_TRUE(again);
   EXPECT_EQ(again->status, 200);
   EXPECT_EQ(rig.post(R"({"command":"STOP"})"), 202) << "commands are never refused for viewers";
-  rig.sim.run_for(20 * kMs);
+  rig.sim.run_for(ConsoleNode::kDrainPeriod + kMs);
   EXPECT_EQ(rig.commands.size(), 1u);
 }
 
@@ -324,7 +324,7 @@ TEST(ConsoleHttp, StreamsPastMaxClientsGet503CommandsPassAndStopEndsThem) {
   EXPECT_EQ(read_stream(port, "a", c, [] { return true; }), 503) << "a second stream of a viewer is past max streams";
   EXPECT_TRUE(c.empty());
   EXPECT_EQ(rig->post(R"({"command":"STOP"})"), 202) << "streams never take the command's worker";
-  rig->sim.run_for(20 * kMs);
+  rig->sim.run_for(ConsoleNode::kDrainPeriod + kMs);
   ASSERT_EQ(rig->commands.size(), 1u);
   EXPECT_EQ(rig->commands[0].kind(), CommandKind::COMMAND_STOP);
   // The console stopping ends the open streams at once (their workers are joined).
@@ -368,7 +368,7 @@ TEST(ConsoleHttp, ManyConcurrentClientsWhileTheNodeRuns) {
   EXPECT_EQ(ok.load(), 4 * 20) << "exactly max_clients viewers served";
   EXPECT_EQ(busy.load(), 8 * 20);
   EXPECT_EQ(rig.post(R"({"command":"STOP"})"), 202);
-  rig.sim.run_for(20 * kMs);
+  rig.sim.run_for(ConsoleNode::kDrainPeriod + kMs);
   EXPECT_EQ(rig.commands.size(), 1u);
 }
 
@@ -394,7 +394,7 @@ TEST(ConsoleHttp, GarbageOnTheSocketGets400AndServingGoesOn) {
   auto r = rig.client->Get("/api/state", huge);
   EXPECT_TRUE(!r || r->status >= 400);
   EXPECT_EQ(rig.get("/api/state"), 200);
-  rig.sim.run_for(20 * kMs);
+  rig.sim.run_for(ConsoleNode::kDrainPeriod + kMs);
   EXPECT_TRUE(rig.commands.empty());
 }
 

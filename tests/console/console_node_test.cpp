@@ -361,16 +361,31 @@ TEST(ConsoleNode, StopReachesSystemCommandWithinOneDrainPeriodAndIsLogged) {
   Rig rig;
   rig.sim.run_for(kMs);
   ASSERT_EQ(rig.submit(R"({"command":"STOP"})").status, 202);
-  rig.sim.run_for(10 * kMs);
+  // No input at all: the drain timer sends it.
+  rig.sim.run_for(ConsoleNode::kDrainPeriod);
   ASSERT_EQ(rig.commands.size(), 1u);
   EXPECT_EQ(rig.commands[0].kind(), CommandKind::COMMAND_STOP);
   EXPECT_EQ(rig.commands[0].origin(), "console 127.0.0.1:40000");
-  EXPECT_LE(rig.commands[0].stamp(), 11 * kMs);
+  EXPECT_LE(rig.commands[0].stamp(), ConsoleNode::kDrainPeriod + kMs);
   bool logged = false;
   for (const auto& e : rig.sim.events()) {
     logged |= e.text == "operator command STOP from console 127.0.0.1:40000" && e.severity == runtime::Severity::warn;
   }
   EXPECT_TRUE(logged);
+}
+
+TEST(ConsoleNode, StopLeavesWithTheNextSampleTaken) {
+  Rig rig;
+  rig.sim.run_for(kMs);
+  const Nanos submitted = rig.sim.now();
+  ASSERT_EQ(rig.submit(R"({"command":"STOP"})").status, 202);
+  rig.sim.run_for(2 * kMs);
+  EXPECT_TRUE(rig.commands.empty()) << "nothing came in, the drain timer is not due";
+  rig.status.write(nsteer::control::ControllerStatus{});  // the controller's next 125 Hz status
+  rig.sim.run_for(kMs);
+  ASSERT_EQ(rig.commands.size(), 1u);
+  EXPECT_EQ(rig.commands[0].kind(), CommandKind::COMMAND_STOP);
+  EXPECT_LE(rig.commands[0].stamp() - submitted, 4 * kMs) << "well before the drain timer (25 ms)";
 }
 
 TEST(ConsoleNode, StopSupersedesCommandsQueuedBeforeIt) {
@@ -379,7 +394,7 @@ TEST(ConsoleNode, StopSupersedesCommandsQueuedBeforeIt) {
   ASSERT_EQ(rig.submit(R"({"command":"START"})").status, 202);
   ASSERT_EQ(rig.submit(R"({"command":"STOP"})").status, 202);
   ASSERT_EQ(rig.submit(R"({"command":"RECORD_START","argument":"run_1"})").status, 202);
-  rig.sim.run_for(20 * kMs);
+  rig.sim.run_for(ConsoleNode::kDrainPeriod + kMs);
   ASSERT_EQ(rig.commands.size(), 2u);
   EXPECT_EQ(rig.commands[0].kind(), CommandKind::COMMAND_STOP);
   EXPECT_EQ(rig.commands[1].kind(), CommandKind::COMMAND_RECORD_START);
@@ -428,10 +443,10 @@ TEST(ConsoleNode, TokenIsNeededForEveryCommandWhenSet) {
   EXPECT_EQ(rig.submit(R"({"command":"STOP"})", "Bearer wrong").status, 403);
   EXPECT_EQ(rig.submit(R"({"command":"STOP"})", "Bearer s3cret-token-012").status, 403) << "a prefix is not the token";
   EXPECT_EQ(rig.submit(R"({"command":"STOP"})", "s3cret-token-0123").status, 403) << "needs the Bearer scheme";
-  rig.sim.run_for(20 * kMs);
+  rig.sim.run_for(ConsoleNode::kDrainPeriod + kMs);
   EXPECT_TRUE(rig.commands.empty());
   EXPECT_EQ(rig.submit(R"({"command":"STOP"})", "Bearer s3cret-token-0123").status, 202);
-  rig.sim.run_for(20 * kMs);
+  rig.sim.run_for(ConsoleNode::kDrainPeriod + kMs);
   EXPECT_EQ(rig.commands.size(), 1u);
 }
 
@@ -448,7 +463,7 @@ TEST(ConsoleNode, NonStopCommandsAreRateLimitedButStopNever) {
   EXPECT_EQ(accepted, 5);
   EXPECT_EQ(limited, 7);
   for (int i = 0; i < 20; ++i) EXPECT_EQ(rig.submit(R"({"command":"STOP"})").status, 202);
-  rig.sim.run_for(20 * kMs);
+  rig.sim.run_for(ConsoleNode::kDrainPeriod + kMs);
   ASSERT_EQ(rig.commands.size(), 1u) << "STOPs before one drain are one STOP; the RESETs were superseded";
   EXPECT_EQ(rig.commands[0].kind(), CommandKind::COMMAND_STOP);
 }

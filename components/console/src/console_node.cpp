@@ -20,7 +20,6 @@ using runtime::Severity;
 
 namespace {
 
-constexpr runtime::Nanos kDrainPeriod = 10'000'000;      // 10 ms: a STOP leaves within one period
 constexpr runtime::Nanos kRefusalPeriod = 1'000'000'000;  // refused requests are reported once a second
 constexpr std::size_t kRefusalEventsPerPeriod = 5;
 constexpr std::size_t kMinRemoteTokenLength = 16;
@@ -110,6 +109,7 @@ ConsoleNode::ConsoleNode(runtime::Context& ctx, const Params& params)
   using namespace nsteer;
   ctx.subscribe<imaging::UsImage>("imaging/us_image", Qos::image, [this](const imaging::UsImage& m) {
     std::string why;
+    drain_commands();
     if (!model_.on_image(m, ctx_.now(), &why)) {
       // One event for the first bad frame and then every 100th: a broken imager must not flood the log.
       if (bad_images_++ % 100 == 0) {
@@ -123,21 +123,37 @@ ConsoleNode::ConsoleNode(runtime::Context& ctx, const Params& params)
   // the newest value, so it sends no ACKNACKs and its writers send it no heartbeats (README.md,
   // "Measured": the reliable readers' ACKNACKs were a third of its DDS event thread).
   ctx.subscribe<imaging::Target>("imaging/target", Qos::sensor,
-                                 [this](const imaging::Target& m) { model_.on_target(m, ctx_.now()); });
+                                 [this](const imaging::Target& m) {
+                                   model_.on_target(m, ctx_.now());
+                                   drain_commands();
+                                 });
   ctx.subscribe<control::ControllerStatus>("control/status", Qos::sensor,
-                                           [this](const control::ControllerStatus& m) { model_.on_status(m, ctx_.now()); });
+                                           [this](const control::ControllerStatus& m) {
+                                             model_.on_status(m, ctx_.now());
+                                             drain_commands();
+                                           });
   ctx.subscribe<estimation::NeedleEstimate>("estimation/needle", Qos::sensor, [this](const estimation::NeedleEstimate& m) {
     model_.on_estimate(m, ctx_.now());
+    drain_commands();
   });
   if (!params_.force_from_status) {
     ctx.subscribe<sensing::Wrench>("sensing/wrench", Qos::sensor,
-                                   [this](const sensing::Wrench& m) { model_.on_wrench(m, ctx_.now()); });
+                                   [this](const sensing::Wrench& m) {
+                                     model_.on_wrench(m, ctx_.now());
+                                     drain_commands();
+                                   });
   }
   ctx.subscribe<system::Heartbeat>("system/heartbeat", Qos::heartbeat,
-                                   [this](const system::Heartbeat& m) { model_.on_heartbeat(m, ctx_.now()); });
+                                   [this](const system::Heartbeat& m) {
+                                     model_.on_heartbeat(m, ctx_.now());
+                                     drain_commands();
+                                   });
   ctx.subscribe<system::Event>("system/event", Qos::event, [this](const system::Event& m) { model_.on_event(m); });
   command_out_ = ctx.writer<system::Command>("system/command", Qos::operator_command);
 
+  // Commands leave after every sample the node takes (control/status alone comes every 8 ms
+  // while the controller runs) and at least every kDrainPeriod: no timer of its own at 100 Hz,
+  // whose wake-ups were a quarter of the node thread's (README.md, "Measured").
   ctx.every(kDrainPeriod, [this] { drain_commands(); });
   ctx.every(kRefusalPeriod, [this] { report_refusals(); });
   ctx.every(runtime::from_seconds(1.0 / params_.state_rate), [this] { publish_snapshot(); });

@@ -13,8 +13,8 @@
 // Threads: the Context callbacks (one thread) keep a ConsoleModel and publish, at
 // state_rate_hz, an immutable Snapshot (state JSON, events, latest frame) that the HTTP threads
 // read under a mutex. The HTTP threads never call the Context: commands go through the
-// CommandGate, which this node drains every 10 ms, writes to system/command and logs as an
-// event with the command's origin.
+// CommandGate, which this node drains after every sample it takes and at least every
+// kDrainPeriod (25 ms), writes to system/command and logs as an event with the command's origin.
 //
 // Access: binds 127.0.0.1 by default. Another address needs allow_remote: true AND a token
 // (>= 16 characters); with a token every command must carry it, the page stays readable
@@ -37,6 +37,10 @@ namespace nsteer::console {
 
 class ConsoleNode : public runtime::Node {
  public:
+  // Queued commands are sent after every sample the node takes and at least this often: a STOP
+  // leaves within this period even when no data comes in.
+  static constexpr runtime::Nanos kDrainPeriod = 25'000'000;  // 25 ms
+
   struct Params {
     std::string bind_address = "127.0.0.1";
     int port = 8080;             // 0: any free port (reported by port() and in an event)
