@@ -1,12 +1,15 @@
 #!/usr/bin/env python3
 """The console's CPU over DDS in a live launch (not a test: a measurement, components/console/README.md).
 
-  measure_console_cost.py BUILD_BIN_DIR LAUNCH_FILE [SECONDS]
+  measure_console_cost.py BUILD_BIN_DIR LAUNCH_FILE [SECONDS] [stream|poll]
 
 Starts `nsteer launch LAUNCH_FILE` (a copy of sim_gelatin.yaml with its own domain and a fixed
 console port), waits 14 s for the system to run, then reads the console process's utime + stime
 (/proc/PID/stat) over SECONDS (default 10) twice: with no client, and while a client streams
-like the page does (GET /api/state every 50 ms, GET /api/image?seq=N once per new frame). Also
+like the page does (the state pushed on GET /api/stream, GET /api/image?seq=N once per new frame;
+`poll`: GET /api/state every 50 ms instead, as the page did before /api/stream). Also prints the
+console's wake-ups per second (voluntary context switches of all its threads): on this VM a
+wake-up, not computation, is what most of the console's CPU time goes to. Also
 reports the health_monitor process ('monitor') over the first window: the cost of a DDS
 participant that only reads heartbeats and events. Stops the launch at the end.
 """
@@ -50,7 +53,8 @@ def cpu_percent(pids, seconds):
     return {p: (100.0 * (ticks(p) - a[p]) / HZ / el, (wakeups(p) - w[p]) / el) for p in pids}, el
 
 
-def stream(base, seconds, out):
+def poll(base, seconds, out):
+    """GET /api/state every 50 ms (the page before /api/stream) and each new frame."""
     t0 = time.time()
     states = frames = 0
     last = -1
@@ -67,9 +71,31 @@ def stream(base, seconds, out):
     out.update(states_per_s=states / el, frames_per_s=frames / el)
 
 
+def stream(base, seconds, out):
+    """What the page does: the state pushed on /api/stream (Server-Sent Events) and each new frame."""
+    t0 = time.time()
+    states = frames = 0
+    last = -1
+    with urllib.request.urlopen(base + "api/stream?client=cost", timeout=5) as r:
+        for line in r:
+            if time.time() - t0 >= seconds:
+                break
+            if not line.startswith(b"data: "):
+                continue
+            s = json.loads(line[6:])
+            states += 1
+            if s.get("image") and s["image"]["seq"] != last:
+                last = s["image"]["seq"]
+                urllib.request.urlopen(base + "api/image?seq=%d" % last, timeout=2).read()
+                frames += 1
+    el = time.time() - t0
+    out.update(states_per_s=states / el, frames_per_s=frames / el)
+
+
 def main():
     bin_dir, launch_file = sys.argv[1], sys.argv[2]
     seconds = float(sys.argv[3]) if len(sys.argv) > 3 else 10.0
+    client_fn = poll if len(sys.argv) > 4 and sys.argv[4] == "poll" else stream
     env = dict(os.environ, NSTEER_BIN_DIR=bin_dir)
     launch = subprocess.Popen([os.path.join(bin_dir, "nsteer"), "launch", launch_file, "--grace", "3"],
                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
@@ -88,7 +114,7 @@ def main():
               (idle[pid["console"]][0], el, idle[pid["console"]][1]))
         print("health_monitor (baseline): %.2f %%, %.0f wake-ups/s" % idle[pid["monitor"]])
         got = {}
-        client = threading.Thread(target=stream, args=(url.group(1), seconds + 2.0, got))
+        client = threading.Thread(target=client_fn, args=(url.group(1), seconds + 2.0, got))
         client.start()
         time.sleep(1.0)
         busy, el = cpu_percent([pid["console"]], seconds)
