@@ -43,6 +43,9 @@ const done = (code) => {
     await page.goto(url, { waitUntil: 'domcontentloaded' });
     await page.waitForFunction(() => window.nsteerStats && window.nsteerStats.frames >= 1, null, { timeout: 5000 });
     result.live_frame_ms = Date.now() - t0;
+    const first = await stats();
+    result.page_script_ms = first.scriptMs;  // after navigation start: the page's script ran
+    result.page_first_frame_ms = first.firstFrameMs;  // ... and drew the first frame
     // The frame really is on the canvas: mean grey level of its pixels.
     result.image_mean = await page.evaluate(() => {
       const c = document.getElementById('image');

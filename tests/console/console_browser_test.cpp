@@ -156,6 +156,10 @@ TEST(ConsoleBrowser, LiveFramePhaseTokenStaleAndStopWithin200ms) {
   EXPECT_TRUE(r["errors"].empty()) << r["errors"].dump();
 
   report_goal("first live frame after navigation", r["live_frame_ms"].get<double>(), "ms", 2000.0, false);
+  if (r.contains("page_script_ms") && r["page_script_ms"].is_number() && r["page_first_frame_ms"].is_number()) {
+    std::printf("  of which: the page's script ran %.0f ms after navigation started, drew the first frame at %.0f ms\n",
+                r["page_script_ms"].get<double>(), r["page_first_frame_ms"].get<double>());
+  }
   EXPECT_LT(r["live_frame_ms"].get<double>(), 15000.0);  // bound; the goal above is reported (timing_goal.hpp)
   EXPECT_EQ(r["canvas_size"], json::array({320, 240}));
   EXPECT_GT(r["image_mean"].get<double>(), 20.0) << "the canvas shows the frame, not black";

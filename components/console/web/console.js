@@ -15,6 +15,10 @@
   const stats = { stateHz: 0, imageHz: 0, states: 0, frames: 0, phase: null, lastStateAt: 0, tokenRequired: false,
     fetchMs: 0, renderMs: 0, overlaySame: 0, overlayDiffer: 0, overlayNone: 0 };
   window.nsteerStats = stats;
+  // When (ms after navigation started) this script ran and the first frame was drawn: how much
+  // of the time to the first frame is the browser's own (loading the page) and how much the console's.
+  stats.scriptMs = performance.now();
+  stats.firstFrameMs = null;
   const stateTimes = [];
   const frameTimes = [];
   const rate = (times, now) => {
@@ -104,6 +108,7 @@
           shownImageSeq = got;
           stats.frames++;
           frameTimes.push(performance.now());
+          if (stats.firstFrameMs === null) stats.firstFrameMs = performance.now();
         } else {
           b.close();
         }
@@ -406,8 +411,8 @@
   setInterval(() => {
     if (stats.lastStateAt > 0 && performance.now() - stats.lastStateAt > LINK_TIMEOUT_MS) setLink(false, 'NO DATA — connection lost');
   }, POLL_MS);
-  openStream();
   // The newest frame at once, without waiting for the first state to name one; its overlay
   // follows with that state.
   fetchImage(-1);
+  openStream();
 })();

@@ -74,6 +74,9 @@ const step = (what) => console.error('STEP ' + ((Date.now() - started) / 1000).t
     await page.goto(url, { waitUntil: 'domcontentloaded' });
     await page.waitForFunction(() => window.nsteerStats && window.nsteerStats.frames >= 1, null, { timeout: 20000 });
     result.live_frame_ms = Date.now() - t0;
+    const first = await stats();
+    result.page_script_ms = first.scriptMs;  // after navigation start: the page's script ran
+    result.page_first_frame_ms = first.firstFrameMs;  // ... and drew the first frame
     step('live frame on the page');
     const streamStart = Date.now();
     const s0 = await stats();

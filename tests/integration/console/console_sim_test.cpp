@@ -197,6 +197,10 @@ TEST(ConsoleSim, PageOnTheSimulatedSystemOverDds) {
 
   // A live frame (goal < 2 s; bound 15 s); the image really is on the canvas.
   report_goal("first live frame after navigation", r["live_frame_ms"].get<double>(), "ms", 2000.0, false);
+  if (r.contains("page_script_ms") && r["page_script_ms"].is_number() && r["page_first_frame_ms"].is_number()) {
+    std::printf("  of which: the page's script ran %.0f ms after navigation started, drew the first frame at %.0f ms\n",
+                r["page_script_ms"].get<double>(), r["page_first_frame_ms"].get<double>());
+  }
   EXPECT_LT(r["live_frame_ms"].get<double>(), 15000.0);
   EXPECT_GT(r["image_mean"].get<double>(), 5.0) << "the canvas shows the frame, not black";
 
@@ -270,7 +274,7 @@ TEST(ConsoleSim, PageOnTheSimulatedSystemOverDds) {
   const double cpu_pct = 100.0 * static_cast<double>(cb.second - ca.second) / static_cast<double>(::sysconf(_SC_CLK_TCK)) /
                          seconds;
   std::printf("console process (pid %d) over %.1f s of streaming: %.2f %% of one core; page: %.1f states/s, %.1f frames/s, "
-              "fetch %.0f ms, render %.1f ms; overlay same frame %d, other frame %d, none %d\n",
+              "poll round trip %.0f ms (0: streamed), render %.1f ms; overlay same frame %d, other frame %d, none %d\n",
               *console_pid, seconds, cpu_pct, r["state_updates_per_s"].get<double>(), r["frames_per_s"].get<double>(),
               r["fetch_ms"].get<double>(), r["render_ms"].get<double>(), r["overlay_same"].get<int>(),
               r["overlay_differ"].get<int>(), r["overlay_none"].get<int>());
