@@ -2,9 +2,9 @@
 //
 // Topics
 //   reads  imaging/us_image     nsteer::imaging::UsImage             ~9 Hz    QoS image
-//   reads  imaging/target       nsteer::imaging::Target              ~9 Hz    QoS state
-//   reads  control/status       nsteer::control::ControllerStatus    125 Hz   QoS state
-//   reads  estimation/needle    nsteer::estimation::NeedleEstimate   20 Hz    QoS state
+//   reads  imaging/target       nsteer::imaging::Target              ~9 Hz    QoS sensor (best effort;
+//   reads  control/status       nsteer::control::ControllerStatus    125 Hz   QoS sensor  the writers'
+//   reads  estimation/needle    nsteer::estimation::NeedleEstimate   20 Hz    QoS sensor  class: state)
 //   reads  sensing/wrench       nsteer::sensing::Wrench              500 Hz   QoS sensor
 //   reads  system/heartbeat     nsteer::system::Heartbeat            2 Hz/node QoS heartbeat
 //   reads  system/event         nsteer::system::Event                on event QoS event
