@@ -3,6 +3,10 @@
 
   measure_console_cost.py BUILD_BIN_DIR LAUNCH_FILE [SECONDS] [stream|poll]
 
+BUILD_BIN_DIR/nsteer starts the components it finds beside its own resolved path (/proc/self/exe):
+to compare two console builds, give each a folder with real copies of every executable, not
+symlinks into a build folder (those run the build folder's binaries).
+
 Starts `nsteer launch LAUNCH_FILE` (a copy of sim_gelatin.yaml with its own domain and a fixed
 console port), waits 14 s for the system to run, then reads the console process's utime + stime
 (/proc/PID/stat) over SECONDS (default 10) twice: with no client, and while a client streams
