@@ -1,12 +1,19 @@
 #!/usr/bin/env python3
 """The console's CPU over DDS in a live launch (not a test: a measurement, components/console/README.md).
 
-  measure_console_cost.py BUILD_BIN_DIR LAUNCH_FILE [SECONDS]
+  measure_console_cost.py BUILD_BIN_DIR LAUNCH_FILE [SECONDS] [stream|poll]
+
+BUILD_BIN_DIR/nsteer starts the components it finds beside its own resolved path (/proc/self/exe):
+to compare two console builds, give each a folder with real copies of every executable, not
+symlinks into a build folder (those run the build folder's binaries).
 
 Starts `nsteer launch LAUNCH_FILE` (a copy of sim_gelatin.yaml with its own domain and a fixed
 console port), waits 14 s for the system to run, then reads the console process's utime + stime
 (/proc/PID/stat) over SECONDS (default 10) twice: with no client, and while a client streams
-like the page does (GET /api/state every 50 ms, GET /api/image?seq=N once per new frame). Also
+like the page does (the state pushed on GET /api/stream, GET /api/image?seq=N once per new frame;
+`poll`: GET /api/state every 50 ms instead, as the page did before /api/stream). Also prints the
+console's wake-ups per second (voluntary context switches of all its threads): on this VM a
+wake-up, not computation, is what most of the console's CPU time goes to. Also
 reports the health_monitor process ('monitor') over the first window: the cost of a DDS
 participant that only reads heartbeats and events. Stops the launch at the end.
 """
@@ -29,15 +36,29 @@ def ticks(pid):
     return int(f[11]) + int(f[12])
 
 
+def wakeups(pid):
+    """Voluntary context switches of every thread of pid (each one a sleep and a wake-up)."""
+    n = 0
+    for t in os.listdir("/proc/%d/task" % pid):
+        try:
+            status = open("/proc/%d/task/%s/status" % (pid, t)).read()
+        except OSError:
+            continue  # the thread ended
+        n += int(status.split("\nvoluntary_ctxt_switches:")[1].split()[0])
+    return n
+
+
 def cpu_percent(pids, seconds):
     a = {p: ticks(p) for p in pids}
+    w = {p: wakeups(p) for p in pids}
     t0 = time.time()
     time.sleep(seconds)
     el = time.time() - t0
-    return {p: 100.0 * (ticks(p) - a[p]) / HZ / el for p in pids}, el
+    return {p: (100.0 * (ticks(p) - a[p]) / HZ / el, (wakeups(p) - w[p]) / el) for p in pids}, el
 
 
-def stream(base, seconds, out):
+def poll(base, seconds, out):
+    """GET /api/state every 50 ms (the page before /api/stream) and each new frame."""
     t0 = time.time()
     states = frames = 0
     last = -1
@@ -54,9 +75,31 @@ def stream(base, seconds, out):
     out.update(states_per_s=states / el, frames_per_s=frames / el)
 
 
+def stream(base, seconds, out):
+    """What the page does: the state pushed on /api/stream (Server-Sent Events) and each new frame."""
+    t0 = time.time()
+    states = frames = 0
+    last = -1
+    with urllib.request.urlopen(base + "api/stream?client=cost", timeout=5) as r:
+        for line in r:
+            if time.time() - t0 >= seconds:
+                break
+            if not line.startswith(b"data: "):
+                continue
+            s = json.loads(line[6:])
+            states += 1
+            if s.get("image") and s["image"]["seq"] != last:
+                last = s["image"]["seq"]
+                urllib.request.urlopen(base + "api/image?seq=%d" % last, timeout=2).read()
+                frames += 1
+    el = time.time() - t0
+    out.update(states_per_s=states / el, frames_per_s=frames / el)
+
+
 def main():
     bin_dir, launch_file = sys.argv[1], sys.argv[2]
     seconds = float(sys.argv[3]) if len(sys.argv) > 3 else 10.0
+    client_fn = poll if len(sys.argv) > 4 and sys.argv[4] == "poll" else stream
     env = dict(os.environ, NSTEER_BIN_DIR=bin_dir)
     launch = subprocess.Popen([os.path.join(bin_dir, "nsteer"), "launch", launch_file, "--grace", "3"],
                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
@@ -71,16 +114,18 @@ def main():
             sys.exit("no console in the launch output:\n" + text)
         idle, el = cpu_percent([pid["console"], pid["monitor"]], seconds)
         print("load %s" % open("/proc/loadavg").read().split()[0])
-        print("console, no client:        %.2f %% of one core over %.1f s" % (idle[pid["console"]], el))
-        print("health_monitor (baseline): %.2f %%" % idle[pid["monitor"]])
+        print("console, no client:        %.2f %% of one core over %.1f s, %.0f wake-ups/s" %
+              (idle[pid["console"]][0], el, idle[pid["console"]][1]))
+        print("health_monitor (baseline): %.2f %%, %.0f wake-ups/s" % idle[pid["monitor"]])
         got = {}
-        client = threading.Thread(target=stream, args=(url.group(1), seconds + 2.0, got))
+        client = threading.Thread(target=client_fn, args=(url.group(1), seconds + 2.0, got))
         client.start()
         time.sleep(1.0)
         busy, el = cpu_percent([pid["console"]], seconds)
         client.join()
-        print("console, client streaming: %.2f %% of one core over %.1f s (client: %.1f states/s, %.1f frames/s)" %
-              (busy[pid["console"]], el, got["states_per_s"], got["frames_per_s"]))
+        print("console, client streaming: %.2f %% of one core over %.1f s, %.0f wake-ups/s "
+              "(client: %.1f states/s, %.1f frames/s)" %
+              (busy[pid["console"]][0], el, busy[pid["console"]][1], got["states_per_s"], got["frames_per_s"]))
     finally:
         launch.send_signal(signal.SIGINT)
         launch.wait(timeout=20)
