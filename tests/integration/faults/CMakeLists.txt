@@ -22,24 +22,8 @@ nsteer_add_test(bad_input_test SOURCES bad_input_test.cpp
        nsteer::msgs yaml-cpp
   LABELS safety TIMEOUT 300)
 
-# Faults over DDS processes (dds_fault_harness.hpp): one ctest test per case, each < 40 s.
-add_executable(dds_faults_test dds_faults_test.cpp)
-target_link_libraries(dds_faults_test PRIVATE nsteer::test_support nsteer::msgs yaml-cpp nsteer_test_main)
-_nsteer_common(dds_faults_test)
-add_dependencies(dds_faults_test nsteer)
-foreach(c sim_world phantom_motion robot_driver nid_driver em_tracker ft_sensor us_imager target_tracker
-          needle_estimator steering_controller insertion_runner)
-  add_dependencies(dds_faults_test nsteer_${c})
-endforeach()
-foreach(case SteeringControllerStoppedDriversStopByThemselves TargetTrackerKilledHoldsThenRetracts
-             NeedleEstimatorKilledStops NidDriverStoppedStops)
-  add_test(NAME dds_fault_${case} COMMAND dds_faults_test --gtest_filter=DdsFaults.${case})
-  set_tests_properties(dds_fault_${case} PROPERTIES LABELS "integration;safety" TIMEOUT 90 RUN_SERIAL ON
-                       SKIP_RETURN_CODE 77
-                       ENVIRONMENT "NSTEER_BIN_DIR=${CMAKE_BINARY_DIR}/bin;NSTEER_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
-endforeach()
-
-# Several faults per started system (dds_fault_group.hpp): one ctest test per group.
+# Faults over DDS processes, several per started system (dds_fault_group.hpp): one ctest test
+# per group.
 add_executable(dds_fault_groups_test dds_fault_groups_test.cpp)
 target_link_libraries(dds_fault_groups_test PRIVATE nsteer::test_support nsteer::msgs yaml-cpp nsteer_test_main)
 _nsteer_common(dds_fault_groups_test)
@@ -48,7 +32,7 @@ foreach(c sim_world phantom_motion robot_driver nid_driver em_tracker ft_sensor 
           needle_estimator steering_controller)
   add_dependencies(dds_fault_groups_test nsteer_${c})
 endforeach()
-foreach(group FrozenSensorsEstimatorAndTracker KilledSensorsAndNidDriver)
+foreach(group FrozenSensorsEstimatorAndTracker KilledSensorsAndNidDriver EstimatorTrackerNidAndController)
   add_test(NAME dds_fault_group_${group} COMMAND dds_fault_groups_test --gtest_filter=DdsFaultGroups.${group})
   set_tests_properties(dds_fault_group_${group} PROPERTIES LABELS "integration;safety" TIMEOUT 120 RUN_SERIAL ON
                        SKIP_RETURN_CODE 77

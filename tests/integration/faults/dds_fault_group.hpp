@@ -1,6 +1,7 @@
-// Several faults on one started system over DDS (issue 9 item 4): sim_gelatin.yaml shortened
-// as in dds_fault_harness.hpp, but with several victim processes started by the test itself and
-// no insertion_runner: the test sends RESET and START on system/command, so after one fault has
+// Several faults on one started system over DDS (issue 9 item 4): launch_configs/sim_gelatin.yaml
+// shortened (faster insertion, a deep target), with the victim processes started by the test
+// itself from their component executables (so it can SIGKILL or SIGSTOP them) and no
+// insertion_runner, recorder, health monitor or console: the test sends RESET and START on system/command, so after one fault has
 // been asserted the system is re-armed (the victim resumed with SIGCONT, or restarted after a
 // SIGKILL) and the next fault is injected into a fresh INSERT. One start-up (~5 s) serves a
 // whole group of faults instead of one per case.
@@ -38,9 +39,14 @@
 #include <nsteer/testing/component.hpp>
 #include <nsteer/testing/launch_copy.hpp>
 
-#include "dds_fault_harness.hpp"
-
 namespace nsteer::testing {
+
+inline std::int64_t wall_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+inline bool contains(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
 
 class FaultGroup {
  public:
@@ -86,8 +92,9 @@ class FaultGroup {
   void set(const std::string& node, const std::string& key, const YAML::Node& value) { launch_.set(node, key, value); }
 
   // Starts the launch (without the victims, runner, recorder, monitor and console) and the
-  // victims, waits for every node to report ok, then RESET + START until INSERT. A start in
-  // which Fast DDS segfaulted a process is retried (at most 3 starts, as dds_fault_harness.hpp).
+  // victims, waits for every node to report ok, then RESET + START until INSERT. Fast DDS 2.9
+  // here now and then segfaults a process at start-up (TypeIdentifier::_d() in the type
+  // lookup): such a start is retried, at most 3 starts.
   bool start() {
     using namespace std::chrono_literals;
     const auto full = dir_ / "full.yaml";
@@ -195,8 +202,8 @@ class FaultGroup {
     c.origin("dds fault group test");
     return c;
   }
-  // Publishes an operator command (STOP, RETRACT, ...) once. The controller's command reader
-  // keeps the last sample only: wait for its effect before sending the next one.
+  // Publishes an operator command (STOP, RETRACT, ...) once (system/command keeps the last 32
+  // at the reader: a STOP followed at once by a RESET arrives as both).
   bool send(nsteer::system::CommandKind kind) { return probe_.publish("system/command", runtime::Qos::operator_command, command(kind)); }
 
   // node name → pid, from the heartbeats received so far (every process runs on this host).

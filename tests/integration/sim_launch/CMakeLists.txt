@@ -7,12 +7,3 @@ foreach(c sim_world phantom_motion robot_driver nid_driver em_tracker ft_sensor 
           needle_estimator steering_controller health_monitor recorder insertion_runner console)
   add_dependencies(sim_launch_test nsteer_${c})
 endforeach()
-# The same deployment with the steering_controller in a process of the test's own, SIGKILLed
-# mid-insertion: both drivers stop by themselves (watchdog events).
-nsteer_add_test(controller_kill_test SOURCES controller_kill_test.cpp DEPS nsteer::test_support nsteer::msgs yaml-cpp
-  LABELS integration safety TIMEOUT 90 RUN_SERIAL)
-add_dependencies(controller_kill_test nsteer)
-foreach(c sim_world phantom_motion robot_driver nid_driver em_tracker ft_sensor us_imager target_tracker
-          needle_estimator steering_controller insertion_runner)
-  add_dependencies(controller_kill_test nsteer_${c})
-endforeach()
