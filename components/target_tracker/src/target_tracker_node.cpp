@@ -41,6 +41,10 @@ TargetTrackerNode::Params TargetTrackerNode::Params::load(runtime::ParamReader& 
   t.band_min = r.optional("band_min", t.band_min, "", "edge band start on each ray, × radius", Range{0.05, 3.0});
   t.band_max = r.optional("band_max", t.band_max, "", "edge band end on each ray, × radius", Range{0.1, 3.0});
   t.edge_window = r.optional("edge_window_m", t.edge_window, "m", "half width of the step filter", Range{1e-5, 0.01});
+  t.edge_prior = r.optional("edge_prior", t.edge_prior, "× radius", "σ of the edge prior around the tracked radius (0: off)", Range{0.0, 10.0});
+  t.needle_margin = r.optional("needle_margin", t.needle_margin, "grey levels",
+                               "needle mask: lateral mean above the target's interior by this is the needle (< 0: off)", Range{-1.0, 255.0});
+  t.needle_window = r.optional("needle_window_m", t.needle_window, "m", "needle mask: lateral averaging length along the rows", Range{2.5e-4, 0.02});
   t.presmooth_sigma = r.optional("presmooth_sigma_m", t.presmooth_sigma, "m", "smoothing before ray sampling (0: none)", Range{0.0, 0.005});
   t.min_step = r.optional("min_step", t.min_step, "grey levels", "weakest accepted edge", Range{0.0, 255.0});
   t.detect_min_contrast = r.optional("detect_min_contrast", t.detect_min_contrast, "grey levels", "contrast a detection needs", Range{0.1, 255.0});

@@ -248,6 +248,19 @@ TEST(TargetTrackerNode, ParamsRejectBadConfigNamingTheKey) {
   fails_with("{X_0_probe_p_m: [0, 0, 0], X_0_probe_q_wxyz: [2, 0, 0, 0]}", "unit quaternion");
   fails_with("{nrays: 32}", "nrays");  // unknown key
   fails_with("{slice_x_m: -0.0175}", "UsImage.origin_x");  // no longer a parameter: say where it went
+  fails_with("{needle_window_m: 0}", "needle_window_m");
+  fails_with("{edge_prior: -0.1}", "edge_prior");
+}
+
+TEST(TargetTrackerNode, EdgePriorAndNeedleMaskAreParameters) {
+  const auto defaults = params("{}").tracker;
+  EXPECT_EQ(defaults.edge_prior, ultrasound::TrackerConfig{}.edge_prior);
+  EXPECT_EQ(defaults.needle_margin, ultrasound::TrackerConfig{}.needle_margin);
+  EXPECT_EQ(defaults.needle_window, ultrasound::TrackerConfig{}.needle_window);
+  const auto set = params("{edge_prior: 0, needle_margin: -1, needle_window_m: 0.002}").tracker;
+  EXPECT_EQ(set.edge_prior, 0.0);
+  EXPECT_EQ(set.needle_margin, -1.0);
+  EXPECT_EQ(set.needle_window, 0.002);
 }
 
 TEST(TargetTrackerNode, ReadmeListsTheDeclaredTopics) {

@@ -114,12 +114,20 @@ TEST(TargetTrackerAccuracy, NeedleEchoPassingBesideTheTarget) {
   struct Case {
     bool liver;
     std::uint64_t seed;
-    double bound;  // m, max error while the echo lies beside the target
+    double bound;        // m, max error while the echo lies beside the target (both gaps)
+    double added_bound;  // m, max error the needle adds frame by frame against the same speckle without it
   };
-  // Default config. Liver seed 1 is the hard realisation (0.70 mm mean without the needle, a
-  // constant appearance bias): 1.06 / 0.96 mm measured, above the 1 mm; bounded at what
-  // it achieves so that a regression fails. Seeds 2 and 3 and gelatin meet 1 mm.
-  for (const Case cs : {Case{false, 1, 0.5e-3}, Case{true, 1, 1.15e-3}, Case{true, 2, 1.0e-3}, Case{true, 3, 1.0e-3}})
+  // Default config. The goal is 1 mm. Met: gelatin (0.24 mm), liver seeds 2, 3 and 5
+  // (0.29, 0.70, 0.97 mm). Not met, bounded at what they achieve so that a regression fails:
+  // liver seed 1 (1.06 mm; 0.75 without the needle), seed 4 (1.04; 0.68 without) and seed 6
+  // (1.29; already 1.16 mm without the needle: the liver's appearance alone breaks the goal).
+  // Measured gap 1.0 / 1.5 mm, max beside (max added): seed 1 1.057 / 0.960 (0.331 / 0.239),
+  // seed 4 1.038 / 0.786 (0.453 / 0.290), seed 5 0.968 / 0.226 (0.782 / 0.139: one frame whose
+  // robust fit took the edges beside the needle's tip), seed 6 1.294 / 1.112 (0.490 / 0.435).
+  const Case cases[] = {{false, 1, 0.5e-3, 0.2e-3}, {true, 1, 1.15e-3, 0.45e-3}, {true, 2, 1.0e-3, 0.3e-3},
+                        {true, 3, 1.0e-3, 0.45e-3},  {true, 4, 1.15e-3, 0.55e-3}, {true, 5, 1.0e-3, 0.85e-3},
+                        {true, 6, 1.4e-3, 0.55e-3}};
+  for (const Case& cs : cases)
   for (double gap : {1.0e-3, 1.5e-3}) {  // from the target's edge, above it (tail towards the target)
     const bool liver = cs.liver;
     Rig rig(liver ? TissueAppearance::liver() : TissueAppearance::gelatin());
@@ -171,7 +179,7 @@ TEST(TargetTrackerAccuracy, NeedleEchoPassingBesideTheTarget) {
     EXPECT_GT(n_beside, 30);
     EXPECT_LE(max_beside, cs.bound) << what << " seed " << cs.seed << ", gap " << gap;
     // Second reference: the same speckle without the needle, frame by frame.
-    EXPECT_LE(max_added, 0.45e-3) << what << " seed " << cs.seed << ", gap " << gap;
+    EXPECT_LE(max_added, cs.added_bound) << what << " seed " << cs.seed << ", gap " << gap;
     EXPECT_LE(sum[1] / kFrames, sum[0] / kFrames + 0.1e-3) << what << " seed " << cs.seed << ", gap " << gap;
     std::printf("%s seed %d, needle gap %.1f mm: mean %.3f mm (%.3f without needle), max beside %.3f mm "
                 "(%.3f without needle; at most %.3f mm added by it) over %d frames\n",
