@@ -15,6 +15,20 @@ namespace {
 // Four targets in the initial tip frame (mm); the same four for every method.
 const Eigen::Vector3d kTargets[4] = {{2.0, 2.0, 40.0}, {-2.0, 1.0, 40.0}, {1.0, -2.0, 40.0}, {-1.0, -1.5, 40.0}};
 
+// --amplitude BX,BY,BZ: the breathing magnitude b of eq. 19 in F0 (mm); default 15,0,7 (the
+// 15 mm component runs along the needle in our cell, DESIGN.md §10).
+Eigen::Vector3d take_amplitude(Args& args) {
+  const std::string text = take_option(args, "--amplitude", "15,0,7");
+  Eigen::Vector3d b;
+  std::istringstream in(text);
+  char c1 = 0, c2 = 0;
+  std::string rest;
+  if (!(in >> b.x() >> c1 >> b.y() >> c2 >> b.z()) || c1 != ',' || c2 != ',' || (in >> rest) || !b.allFinite() ||
+      b.minCoeff() < 0.0 || b.maxCoeff() > 50.0)
+    throw UsageError("option --amplitude: expected BX,BY,BZ in mm, each in [0, 50], got '" + text + "'");
+  return b;
+}
+
 int case2_main(const Args& in) {
   Args args = in;
   std::string out = take_option(args, "--out", "");
@@ -22,6 +36,7 @@ int case2_main(const Args& in) {
   const double period = take_number(args, "--period", 10.0);
   const double v_tip = take_number(args, "--v-tip", 2e-3);
   const bool no_e5 = take_flag(args, "--no-e5");
+  const Eigen::Vector3d amplitude = take_amplitude(args);
   const ExperimentOptions options = take_experiment_options(args);
   reject_unknown_options(args);
   if (out.empty()) out = default_run_dir("case2");
@@ -35,6 +50,9 @@ int case2_main(const Args& in) {
   json.set("case", "case2");
   json.set("phantom", "gelatin");
   json.set("lateral_force_task", !no_e5);
+  Json amp = Json::array();
+  for (int i = 0; i < 3; ++i) amp.push(amplitude[i]);
+  json.set("amplitude_mm", amp);
   json.set("delay_compensation", options.delay_compensation);
   Json list = Json::array();
   double sim_total = 0.0, wall_total = 0.0;
@@ -50,6 +68,7 @@ int case2_main(const Args& in) {
       c.seed = static_cast<std::uint64_t>(k + 1 + seed * 10007);
       c.v_tip = v_tip;
       c.lateral_force_task = !no_e5;
+      c.amplitude_mm = amplitude;
       options.apply(c);
       ClosedLoopResult r;
       try {
@@ -78,7 +97,8 @@ int case2_main(const Args& in) {
   json.set("trials", list);
   Json summary = Json::array();
   std::ostringstream md;
-  md << "# Case II (gelatin, T = " << period << " s, virtual time" << (no_e5 ? ", e5 off" : "") << ")\n\n"
+  md << "# Case II (gelatin, T = " << period << " s, b = (" << amplitude.x() << ", " << amplitude.y() << ", "
+     << amplitude.z() << ") mm, virtual time" << (no_e5 ? ", e5 off" : "") << ")\n\n"
      << "| Method | Mean absolute lateral force (mN) | Max lateral force (mN) |\n|---|---|---|\n";
   char buf[200];
   for (int m = 1; m <= 3; ++m) {
@@ -105,7 +125,7 @@ int case2_main(const Args& in) {
 }
 
 const ExperimentRegistrar reg{{"case2", "lateral force of the three steering methods (Table II)",
-                               "nsteer experiment case2 [--out DIR] [--seed S] [--period T] [--v-tip M_PER_S] [--no-e5] "
+                               "nsteer experiment case2 [--out DIR] [--seed S] [--period T] [--amplitude BX,BY,BZ] [--v-tip M_PER_S] [--no-e5] "
                                "[--delay-compensation on|off] [--warmup S] [--controller KEY=VALUE]...",
                                &case2_main}};
 
