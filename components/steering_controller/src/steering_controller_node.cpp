@@ -63,6 +63,11 @@ SteeringControllerNode::Params SteeringControllerNode::Params::load(runtime::Par
                                    "lateral base force |f_lat| above this: STOP, then RETRACT", Range{1e-3, 10.0});
   p.max_depth = r.optional("max_depth_m", p.max_depth, "m", "insertion depth beyond this: STOP, then RETRACT",
                            Range{1e-3, 0.3});
+  p.retract_clearance = r.optional("retract_clearance_m", p.retract_clearance, "m",
+                                   "RETRACT ends once the model's tip is this far out of the tissue", Range{0.0, 0.01});
+  p.nid_stroke_end = r.optional("nid_stroke_end_m", p.nid_stroke_end, "m",
+                                "NID insertion at or below which RETRACT backs the needle out with the arm",
+                                Range{0.0, 0.01});
   p.align_tolerance = r.optional("align_tolerance_rad", p.align_tolerance, "rad", "|sigma| that ends ALIGN", Range{1e-4, 3.2});
   p.align_theta_tolerance = r.optional("align_theta_tolerance_rad", p.align_theta_tolerance, "rad",
                                        "and theta (tip axis to target) that ends ALIGN (pi: sigma only)", Range{1e-4, 3.2});
@@ -228,8 +233,9 @@ SteeringControllerNode::SteeringControllerNode(runtime::Context& ctx, const Para
       });
   ctx.subscribe<nsteer::actuation::NidState>("actuation/nid_state", runtime::Qos::state,
                                              [this](const nsteer::actuation::NidState& m) {
-                                               const bool ok = finite(m.needle_length_outside()) && finite(m.roll());
-                                               nid_.invalid = ok ? "" : "actuation/nid_state: non-finite length or roll";
+                                               const bool ok = finite(m.needle_length_outside()) && finite(m.roll()) &&
+                                                               finite(m.insertion());
+                                               nid_.invalid = ok ? "" : "actuation/nid_state: non-finite insertion, length or roll";
                                                nid_.msg = m;
                                              });
   ctx.subscribe<nsteer::sensing::Wrench>("sensing/wrench", runtime::Qos::sensor, [this](const nsteer::sensing::Wrench& m) {
@@ -354,6 +360,8 @@ void SteeringControllerNode::tick() {
   } else {
     meas.p_0_target = model_.view().X_0_tip * Eigen::Vector3d(0.0, 0.0, 1.0);  // unused: no targeting then
   }
+  // The carriage at the retracted end of its stroke: RETRACT goes on with the arm (controller.hpp).
+  meas.nid_stroke_end = nid_.msg && nid_.invalid.empty() && nid_.msg->insertion() <= params_.nid_stroke_end;
   if (params_.use_measured_force && wrench_.msg && wrench_.msg->valid()) {
     meas.has_force = true;
     meas.f_nid_lat = params_.wrench_sign * Eigen::Vector2d(wrench_.msg->force().x(), wrench_.msg->force().y());
@@ -369,7 +377,7 @@ void SteeringControllerNode::tick() {
   const control::TargetInTip t = control::target_in_tip(model_.view().X_0_tip, meas.p_0_target);
   obs.target_reached = obs.target_valid && t.p_tip_target.z() <= 0.0;
   obs.aligned = std::abs(t.sigma) <= params_.align_tolerance && t.theta <= params_.align_theta_tolerance;
-  obs.needle_out = model_.view().depth <= 0.0;
+  obs.needle_out = model_.view().depth <= -params_.retract_clearance;
   machine_.update(obs, runtime::to_seconds(now));
 
   control::Vector8d v = control::Vector8d::Zero();

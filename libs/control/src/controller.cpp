@@ -89,7 +89,8 @@ const std::vector<const Task*>& SteeringController::select_tasks(const ModelView
   active_.push_back(&e4_);
   if (params_.lateral_force_task && m.compensation) active_.push_back(&e5_);
   if (params_.method == Method::remote_centre) active_.push_back(&rcm_);
-  if (params_.method == Method::nid_at_insertion) active_.push_back(&nid_at_insertion_);
+  const bool arm_retract = goal == Goal::retract && m.nid_stroke_end;  // the arm backs out: NID tip off the surface
+  if (params_.method == Method::nid_at_insertion && !arm_retract) active_.push_back(&nid_at_insertion_);
   return active_;
 }
 
@@ -109,8 +110,10 @@ void SteeringController::cycle(const SteeringModel& model, const Measurements& m
   out.task_count = static_cast<int>(tasks.size());
   for (std::size_t i = 0; i < tasks.size(); ++i) out.tasks[i] = tasks[i];
 
+  std::array<bool, kInputs> enabled = params_.inputs_enabled;
+  if (goal == Goal::retract && m.nid_stroke_end) enabled[kInsert] = false;  // the carriage cannot retract further
   out.ok = m.p_0_target.allFinite() && (!m.has_force || m.f_nid_lat.allFinite()) &&
-           jacobian_.compute(model, tasks, m.p_0_target, params_.inputs_enabled, out.e, out.J);
+           jacobian_.compute(model, tasks, m.p_0_target, enabled, out.e, out.J);
   out.f_lat = std::hypot(view.f_nid_base.x(), view.f_nid_base.y());
   if (!out.ok) {
     out.v_raw.setZero();

@@ -63,6 +63,9 @@ class World {
   // sensing/tip_pose at 20 Hz: the true tip plus em_bias_0 (F0), when publish_tip.
   bool publish_tip = false;
   Eigen::Vector3d em_bias_0 = Eigen::Vector3d::Zero();
+  // The NID carriage: actuation/nid_state insertion = length outside − length_at_zero, held at 0
+  // (the retracted end of the stroke, as nid_driver's needle_length_at_zero_m).
+  double length_at_zero = 0.012;
   // Error of the target the controller steers to (rebuilt from control/status z_t, σ and the
   // lateral distance, tip frame) against the true present target, from score_from while inserting.
   double score_from = 0.0;
@@ -152,7 +155,7 @@ class World {
       moved += v.norm() * dt;
     }
     if (nid_cmd_ && now <= nid_cmd_->stamp() + nid_cmd_->valid_for_ns()) {
-      in.length_outside += nid_cmd_->insertion_velocity() * dt;
+      in.length_outside = std::max(in.length_outside + nid_cmd_->insertion_velocity() * dt, length_at_zero);
       in.roll += nid_cmd_->roll_velocity() * dt;
       moved += std::abs(nid_cmd_->insertion_velocity()) * dt;
     }
@@ -181,6 +184,7 @@ class World {
     n.stamp(now);
     n.mode(actuation::NidMode::NID_RUNNING);
     n.needle_length_outside(truth_.inputs().length_outside);
+    n.insertion(truth_.inputs().length_outside - length_at_zero);
     n.roll(truth_.inputs().roll);
     nid_.write(n);
     if (publish_wrench) {
@@ -497,6 +501,33 @@ TEST(SteeringController, RetractPullsTheNeedleOut) {
   EXPECT_LT(rig.world.insertion_command(), 0.0);
   ASSERT_TRUE(rig.run_until_phase(Phase::PHASE_IDLE, 10.0)) << rig.world.status.reason();
   EXPECT_LE(rig.world.truth().view().depth, 0.0);
+  rig.exec.run_for(from_seconds(0.05));
+  EXPECT_TRUE(rig.world.commands_zero());
+}
+
+// The carriage's retracted end 2 mm inside the tissue (as after a method ③ insertion, whose arm
+// puts the NID tip on the surface): the NID retracts to its stroke end, then the arm backs the
+// needle out along its axis until the tip is retract_clearance_m out (fails without the arm's
+// part: RETRACT stalls at the stroke end with the tip 2 mm in).
+TEST(SteeringController, RetractGoesOnWithTheArmAtTheStrokeEnd) {
+  Rig rig;
+  rig.world.length_at_zero = 0.022;  // surface at 20 mm
+  rig.world.command(nsteer::system::CommandKind::COMMAND_START);
+  ASSERT_TRUE(rig.run_until_phase(Phase::PHASE_INSERT, 2.0));
+  rig.exec.run_for(from_seconds(1.0));
+  const Eigen::Vector3d p_0_nid_before = rig.world.truth().view().X_0_nid.translation();
+  rig.world.command(nsteer::system::CommandKind::COMMAND_RETRACT);
+  ASSERT_TRUE(rig.run_until_phase(Phase::PHASE_IDLE, 10.0)) << rig.world.status.reason() << ", depth "
+                                                             << rig.world.truth().view().depth;
+  EXPECT_NEAR(rig.world.truth().inputs().length_outside, rig.world.length_at_zero, 1e-4);  // at its stroke end
+  const double depth = rig.world.truth().view().depth;
+  EXPECT_LE(depth, -0.5e-3 + 0.1e-3);  // retract_clearance_m (default 0.5 mm), one cycle's travel
+  // The arm moved the NID back along the needle (−z of the NID frame) by about the 2 mm + 0.5 mm.
+  const Eigen::Vector3d z = rig.world.truth().view().X_0_nid.rotation().col(2);
+  const double back = z.dot(p_0_nid_before - rig.world.truth().view().X_0_nid.translation());
+  std::printf("retract past the stroke end: arm backed out %.2f mm, tip %.2f mm out\n", back * 1e3, -depth * 1e3);
+  EXPECT_GT(back, 2.0e-3);
+  EXPECT_LT(back, 3.0e-3);
   rig.exec.run_for(from_seconds(0.05));
   EXPECT_TRUE(rig.world.commands_zero());
 }

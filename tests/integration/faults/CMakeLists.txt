@@ -8,6 +8,14 @@ nsteer_add_test(faults_test
   LABELS integration safety)
 target_include_directories(faults_test PRIVATE ${_cli}/include ${_cli}/src)
 
+# RETRACT to the end in virtual time: the NID stroke used up, the arm takes the tip out.
+nsteer_add_test(retract_test
+  SOURCES retract_test.cpp ${_cli}/src/closed_loop.cpp ${_cli}/src/experiment.cpp ${_cli}/src/command.cpp
+  DEPS "$<LINK_LIBRARY:WHOLE_ARCHIVE,nsteer_sim_world_node,nsteer_phantom_motion_node,nsteer_robot_driver_node,nsteer_nid_driver_node,nsteer_em_tracker_node,nsteer_ft_sensor_node,nsteer_us_imager_node,nsteer_target_tracker_node,nsteer_needle_estimator_node,nsteer_steering_controller_node,nsteer_insertion_runner_node>"
+       nsteer::msgs nsteer::sim
+  LABELS integration safety)
+target_include_directories(retract_test PRIVATE ${_cli}/include ${_cli}/src)
+
 # Every tests/fixtures/bad_config/<component>/*.yaml refused by the registry naming file and key.
 nsteer_add_test(bad_config_test SOURCES bad_config_test.cpp
   DEPS "$<LINK_LIBRARY:WHOLE_ARCHIVE,nsteer_console_node,nsteer_em_tracker_node,nsteer_ft_sensor_node,nsteer_health_monitor_node,nsteer_insertion_runner_node,nsteer_needle_estimator_node,nsteer_nid_driver_node,nsteer_phantom_motion_node,nsteer_recorder_node,nsteer_robot_driver_node,nsteer_sim_world_node,nsteer_steering_controller_node,nsteer_target_tracker_node,nsteer_us_imager_node>"

@@ -124,6 +124,51 @@ TEST(SteeringController, InputScaleMakesAnInputExpensive) {
   EXPECT_GT(r.v(kInsert), 100.0 * std::abs(r.v(kVz)));
 }
 
+// RETRACT with the NID carriage at the retracted end of its stroke: v_NID is off and ③'s task
+// (NID tip held on the insertion point) dropped, so the arm backs the needle out along the NID
+// axis at v_retract; without the flag the same cycle retracts with the NID (the expensive arm
+// axis barely moves) and keeps ③.
+TEST(SteeringController, RetractAtTheStrokeEndBacksOutWithTheArm) {
+  RigidNeedleModel model = make_model();
+  model.spring = 0.0;
+  model.p_0_insertion = model.view().X_0_nid.translation();  // ③'s task satisfied: NID tip on the surface
+  model.update();
+  ControllerParams p;
+  p.method = Method::nid_at_insertion;
+  SteeringController c(p, model);
+  Measurements m;
+  m.p_0_target = Eigen::Vector3d(0.0, 0.0, 0.08);
+  CycleResult r;
+  Vector8d v_prev = Vector8d::Zero();
+  for (int k = 0; k < 100; ++k) {  // past the acceleration ramp
+    c.cycle(model, m, Goal::retract, v_prev, 0.008, r);
+    v_prev = r.v;
+  }
+  ASSERT_TRUE(r.ok);
+  EXPECT_EQ(names(r), (std::vector<std::string>{"e1_tip_velocity", "e4_nid_spin", "e5_lateral_force",
+                                                "nid_at_insertion_point"}));
+  EXPECT_LT(r.v(kInsert), -0.5 * p.v_retract);  // the carriage retracts
+  EXPECT_LT(std::abs(r.v(kVz)), 0.1 * p.v_retract);
+
+  m.nid_stroke_end = true;
+  v_prev.setZero();
+  for (int k = 0; k < 100; ++k) {
+    c.cycle(model, m, Goal::retract, v_prev, 0.008, r);
+    v_prev = r.v;
+  }
+  ASSERT_TRUE(r.ok);
+  EXPECT_EQ(names(r), (std::vector<std::string>{"e1_tip_velocity", "e4_nid_spin", "e5_lateral_force"}));
+  EXPECT_EQ(r.v(kInsert), 0.0);
+  // The rigid needle's tip moves with the NID frame: v_z (NID frame) = −v_retract, nothing else
+  // (less 1 %: the damping 1e-5 on J·S, whose v_z column is s_z = 1e-4, scales by s²/(s² + d²)).
+  EXPECT_NEAR(r.v(kVz), -p.v_retract / (1.0 + 1e-10 / 1e-8), 1e-9);
+  EXPECT_LT((r.v - r.v(kVz) * Vector8d::Unit(kVz)).norm(), 1e-6);
+  // The flag only matters when retracting: inserting, ③ and v_NID stay.
+  c.cycle(model, m, Goal::insert, Vector8d::Zero(), 0.008, r);
+  EXPECT_EQ(names(r).back(), "nid_at_insertion_point");
+  EXPECT_NE(r.J.col(kInsert).norm(), 0.0);
+}
+
 TEST(SteeringController, InsertionStopsWhenTargetNotAhead) {
   RigidNeedleModel model = make_model(0.05);
   SteeringController c(ControllerParams{}, model);

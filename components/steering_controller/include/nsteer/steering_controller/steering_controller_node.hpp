@@ -66,6 +66,8 @@ class SteeringControllerNode : public runtime::Node {
     double stop_dwell = 0.5;           // s in STOP after a limit before RETRACT
     double max_lateral_force = 1.0;    // N, |f_lat| above it: STOP then RETRACT
     double max_depth = 0.1;            // m, insertion depth beyond it: STOP then RETRACT
+    double retract_clearance = 5e-4;   // m, RETRACT ends once the model's tip is this far out of the tissue
+    double nid_stroke_end = 1e-4;      // m, NID insertion at or below which RETRACT backs out with the arm
     double align_tolerance = 0.1;      // rad, |σ| that ends ALIGN
     double align_theta_tolerance = 0.02;  // rad, and θ (tip axis to target) that ends ALIGN
     bool use_measured_force = true;    // e5 rate from sensing/wrench (else from the model)

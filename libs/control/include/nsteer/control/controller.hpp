@@ -9,6 +9,11 @@
 //   align:   e1 (0), e2 (same condition), e3, e4, e5, method
 //   hold:    e1 (0), e4, e5, method                 (target reached or lost; compensation on)
 //   retract: e1 (−v_retract), e4, e5, method        (back out along the path; compensation on)
+//   retract with Measurements::nid_stroke_end: e1, e4, e5, and ② (not ③), v_NID off
+//            (the NID carriage is at the retracted end of its stroke: the arm backs the needle out
+//            along the NID axis; ③ is dropped because it holds the NID tip on the insertion point,
+//            which is exactly what has to give way. Without this, a needle whose base the arm had
+//            moved forward during the insertion stayed in the tissue with RETRACT stalled.)
 // e5 is dropped when disabled (params or Measurements::compensation). ė5_d uses the measured
 // lateral force when one is given, else the model's. e3 is dropped while the target is within
 // sigma_min_distance of the tip axis: σ is undefined on the axis and its Jacobian grows as 1/r.
@@ -66,6 +71,7 @@ struct Measurements {
   bool has_force = false;
   Eigen::Vector2d f_nid_lat = Eigen::Vector2d::Zero();  // N, measured lateral base force, NID frame
   bool compensation = true;  // e5 may be switched off per cycle (e.g. no force sensor)
+  bool nid_stroke_end = false;  // the NID carriage is at the retracted end of its stroke (see above)
 };
 
 struct CycleResult {
