@@ -265,7 +265,23 @@ void SteeringControllerNode::on_command(const nsteer::system::Command& c) {
   if (!machine_.command(*cmd, c.origin())) {
     ctx_.event(runtime::Severity::warn, "command refused in phase " + std::string(control::phase_name(machine_.phase())) +
                                             ": " + machine_.reason());
+    return;
   }
+  // At once, not at the next cycle: two commands between cycles (STOP, then RESET at once) are
+  // two transitions, each its own event.
+  report_phase();
+}
+
+void SteeringControllerNode::report_phase() {
+  if (machine_.phase() == last_phase_ && machine_.reason() == last_reason_) return;
+  // Against the phase last reported: operator commands change it between cycles too.
+  const bool fault = machine_.phase() == ControllerPhase::fault;
+  const std::string from = machine_.phase() != last_phase_ ? std::string(control::phase_name(last_phase_)) + " -> " : "";
+  ctx_.event(fault ? runtime::Severity::error : machine_.latched() ? runtime::Severity::warn : runtime::Severity::info,
+             from + std::string(control::phase_name(machine_.phase())) + ": " + machine_.reason());
+  ctx_.set_state(fault ? runtime::NodeState::fault : runtime::NodeState::ok, machine_.reason());
+  last_reason_ = machine_.reason();
+  last_phase_ = machine_.phase();
 }
 
 void SteeringControllerNode::check_inputs(runtime::Nanos now, std::string& invalid, std::string& missing,
@@ -395,17 +411,7 @@ void SteeringControllerNode::tick() {
   }
   v_prev_ = v;
 
-  if (machine_.phase() != last_phase_ || machine_.reason() != last_reason_) {
-    // Against the phase last reported: operator commands change it between cycles too.
-    const bool fault = machine_.phase() == ControllerPhase::fault;
-    const std::string from =
-        machine_.phase() != last_phase_ ? std::string(control::phase_name(last_phase_)) + " -> " : "";
-    ctx_.event(fault ? runtime::Severity::error : machine_.latched() ? runtime::Severity::warn : runtime::Severity::info,
-               from + std::string(control::phase_name(machine_.phase())) + ": " + machine_.reason());
-    ctx_.set_state(fault ? runtime::NodeState::fault : runtime::NodeState::ok, machine_.reason());
-    last_reason_ = machine_.reason();
-    last_phase_ = machine_.phase();
-  }
+  report_phase();
   // Computation time (diagnostic only; the control itself reads time from ctx_.now()).
   const double cycle_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   publish(now, v, cycled && cycle_.ok, cycled && cycle_.ok && target_ok, cycle_time);

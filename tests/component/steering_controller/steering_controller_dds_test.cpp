@@ -1,6 +1,7 @@
 // The real nsteer_steering_controller executable over DDS (component-test harness): IDLE with zero
 // commands before START; START without inputs waits in ARMED; with fresh inputs it moves; when
-// the inputs stop it stops (latched STOP, the safe-state ladder) on staleness; a bad parameter stops it at start naming the key.
+// the inputs stop it stops (latched STOP, the safe-state ladder) on staleness; STOP then RESET at
+// once both arrive; a bad parameter stops it at start naming the key.
 #include <csignal>
 #include <thread>
 
@@ -107,6 +108,64 @@ TEST(SteeringControllerComponent, PhasesAndStalenessOverDds) {
       3s);
   ASSERT_TRUE(stopped.has_value()) << proc->err();
 
+  proc->signal(SIGTERM);
+  EXPECT_EQ(proc->wait_for_exit(5s), std::optional<int>(0));
+}
+
+// STOP and, right behind it, RESET (the soak's recovery from a stalled retraction; an operator's
+// double click): both reach the controller and both transitions are events, in order —
+// "ARMED -> STOP: STOP from test", then "STOP -> IDLE: RESET from test". With system/command on
+// the `command` class (keep last 1) the RESET overwrote the STOP in the reader's history before
+// the executor took it: RESET refused in ARMED, no STOP at all (checked by flipping the class).
+// Repeated, since one pair may happen to be taken apart.
+TEST(SteeringControllerComponent, StopThenResetBothArriveOverDds) {
+  const int domain = unique_domain();
+  LaunchConfig config;
+  config.domain = domain;
+  config.processes = {{"cell", "local", {{"controller", "steering_controller", "", kParams}}}};
+  TempLaunchFile file(config);
+  auto proc = start_process("nsteer_steering_controller", file, "cell", domain);
+  Probe probe(domain);
+  probe.listen<nsteer::control::ControllerStatus>("control/status", Qos::state);
+  probe.listen<nsteer::system::Event>("system/event", Qos::event);
+  ASSERT_TRUE(probe.wait_for<nsteer::control::ControllerStatus>(
+      "control/status", Qos::state,
+      [](const nsteer::control::ControllerStatus& s) { return s.phase() == Phase::PHASE_IDLE; }, 15s))
+      << proc->err();
+  auto command = [](nsteer::system::CommandKind kind, int k) {
+    nsteer::system::Command c;
+    c.stamp(runtime::wall_clock_now());
+    c.kind(kind);
+    c.origin("test " + std::to_string(k));
+    return c;
+  };
+  auto event = [&](const std::string& text) {
+    return probe.wait_for<nsteer::system::Event>(
+        "system/event", Qos::event, [&](const nsteer::system::Event& e) { return e.node() == "controller" && e.text() == text; },
+        5s);
+  };
+  constexpr int kPairs = 10;
+  for (int k = 0; k < kPairs; ++k) {
+    // START (no inputs: ARMED, waiting), then STOP and RESET back to back.
+    const auto start = command(nsteer::system::COMMAND_START, k);
+    const std::string armed_text = "IDLE -> ARMED: START from test " + std::to_string(k);
+    const auto armed = probe.publish_until<nsteer::system::Command, nsteer::system::Event>(
+        "system/command", Qos::operator_command, start, "system/event", Qos::event,
+        [&](const nsteer::system::Event& e) { return e.text() == armed_text; }, 5s, 1s);
+    ASSERT_TRUE(armed.has_value()) << "pair " << k << ": no ARMED\n" << proc->err();
+    ASSERT_TRUE(probe.publish("system/command", Qos::operator_command, command(nsteer::system::COMMAND_STOP, k)));
+    ASSERT_TRUE(probe.publish("system/command", Qos::operator_command, command(nsteer::system::COMMAND_RESET, k)));
+    const std::string n = std::to_string(k);
+    const auto stop = event("ARMED -> STOP: STOP from test " + n);
+    const auto idle = event("STOP -> IDLE: RESET from test " + n + "; waiting for START");
+    ASSERT_TRUE(stop.has_value()) << "pair " << k << ": the STOP was lost";
+    ASSERT_TRUE(idle.has_value()) << "pair " << k << ": the RESET was lost";
+    EXPECT_LT(stop->seq(), idle->seq()) << "pair " << k << ": out of order";
+  }
+  // Nothing refused on the way (a lost STOP shows as "command refused in phase ARMED").
+  for (const auto& e : probe.received<nsteer::system::Event>("system/event")) {
+    EXPECT_EQ(e.text().find("command refused"), std::string::npos) << e.text();
+  }
   proc->signal(SIGTERM);
   EXPECT_EQ(proc->wait_for_exit(5s), std::optional<int>(0));
 }

@@ -107,6 +107,8 @@ class SteeringControllerNode : public runtime::Node {
   };
 
   void on_command(const nsteer::system::Command& c);
+  // An event (and the node state) when the phase or its reason changed since the last report.
+  void report_phase();
   void tick();
   // First problem among the inputs required in the current phase (empty strings: none); the
   // target is not among them: a stale one counts as lost (target_lost says why).
