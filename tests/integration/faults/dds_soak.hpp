@@ -1,13 +1,14 @@
 // The real-time soak over DDS (issue 9 item 6): sim_gelatin.yaml as processes (no runner,
 // recorder, monitor, console; dds_fault_group.hpp), repeated insertions for a wall-clock
-// duration — RESET + START, insert until REACHED (or insert_s), RETRACT until IDLE, again — with
-// the controller's loop measured from what it publishes: control/status is written once per
-// cycle, so consecutive samples (seq + 1) give the loop period; a period of k nominal periods
-// (k ≥ 2, rounded) is k − 1 missed cycles (the executor skips, not bursts, missed expiries).
-// Samples the probe itself lost (a seq gap) are counted apart and left out of the periods.
-// RSS of every node's process (pid from its heartbeat) from /proc at the first INSERT and at
-// the end. Retraction at 10 mm/s (v_retract_mps) to keep the cycle short. Used by the tool
-// nsteer_dds_soak and the short ctest dds_soak_test.
+// duration — RESET + START, insert until REACHED (or insert_s), RETRACT until IDLE (the NID
+// carriage to its stroke end, then the arm until the tip is out: steering_controller README),
+// again — with the controller's loop measured from what it publishes: control/status is
+// written once per cycle, so consecutive samples (seq + 1) give the loop period; a period of k
+// nominal periods (k ≥ 2, rounded) is k − 1 missed cycles (the executor skips, not bursts,
+// missed expiries). Samples the probe itself lost (a seq gap) are counted apart and left out
+// of the periods. RSS of every node's process (pid from its heartbeat) from /proc at the first
+// INSERT and at the end. Retraction at 10 mm/s (v_retract_mps; the limiter's 5 mm/s caps it)
+// to keep the cycle short. Used by the tool nsteer_dds_soak and the short ctest dds_soak_test.
 #pragma once
 
 #include <unistd.h>
@@ -31,7 +32,10 @@ namespace nsteer::testing {
 
 struct DdsSoakOptions {
   double seconds = 600.0;        // wall time of repeated insertions (after the start-up)
-  double insert_s = 8.0;         // longest INSERT before RETRACT when the target is not reached
+  // Longest INSERT before RETRACT when the target is not reached: the target is 25 mm deep at
+  // v_tip 2 mm/s (12.5 s), so 20 s lets every insertion that goes well reach it.
+  double insert_s = 20.0;
+  double stall_s = 3.0;          // RETRACT with the NID at its stroke end this long: a stall
   double nominal_rate_hz = 125;  // steering_controller rate_hz in sim_gelatin.yaml (its default)
 };
 
@@ -105,28 +109,24 @@ class DdsSoak {
       if (ended && last_phase_ == Phase::PHASE_REACHED) ++reached_;
       if (ended && last_phase_ != Phase::PHASE_REACHED) ends_[std::string(nsteer::msgs::phase_name(last_phase_))]++;
       group_.send(nsteer::system::CommandKind::COMMAND_RETRACT);
-      // RETRACT ends in IDLE once the model's tip is out; when the arm's compensation moved the
-      // base forward, the NID can reach its stroke end (0) first and the retraction stalls
-      // there: counted, then STOP (insert() sends RESET + START).
-      // (A retraction still going after 30 s is stopped the same way.)
-      wait_phase({Phase::PHASE_IDLE, Phase::PHASE_STOP, Phase::PHASE_FAULT}, 30.0, /*or_stroke_end=*/true);
+      // RETRACT ends in IDLE once the model's tip is retract_clearance_m out: the NID carriage
+      // retracts to its stroke end, then the arm backs the needle out (method ③ put the NID tip
+      // on the surface, so the carriage alone leaves 1.5 mm in). A retraction still at the
+      // stroke end after stall_s (or still going after 30 s) is a stall: counted, then STOP;
+      // insert() sends RESET right behind (system/command keeps both: operator_command QoS).
+      const bool retract_ended =
+          wait_phase({Phase::PHASE_IDLE, Phase::PHASE_STOP, Phase::PHASE_FAULT}, 30.0, /*or_stroke_end=*/true);
+      if (retract_ended && last_phase_ == Phase::PHASE_IDLE) ++retracted_;
       if (last_phase_ == Phase::PHASE_RETRACT) {
         ++retract_stalls_;
-        // Until the controller shows STOP: its command reader keeps the last sample only, so a
-        // RESET right behind would replace the STOP before the controller took it.
-        const std::int64_t t_stop = wall_ns();
-        if (!group_.probe().publish_until<nsteer::system::Command, Status>(
-                "system/command", runtime::Qos::operator_command, group_.command(nsteer::system::CommandKind::COMMAND_STOP),
-                "control/status", runtime::Qos::state,
-                [t_stop](const Status& s) { return s.stamp() > t_stop && s.phase() == Phase::PHASE_STOP; },
-                std::chrono::seconds(5), std::chrono::milliseconds(200))) {
-          why_ = "no STOP after a stalled retraction";
-          break;
-        }
+        group_.send(nsteer::system::CommandKind::COMMAND_STOP);
+      } else if (last_phase_ != Phase::PHASE_IDLE) {
+        retract_ends_[std::string(nsteer::msgs::phase_name(last_phase_))]++;
       }
-      // Again, until an INSERT: a start can end elsewhere (e.g. ALIGN with the tip still in the
-      // tissue after a stalled retraction → lateral force STOP → RETRACT → IDLE); the loop is
-      // measured whatever the phase, so such a start is counted and retried until the end.
+      // Again, until an INSERT: a start can end elsewhere (before the RETRACT fix: ALIGN with
+      // the tip still in the tissue after a stalled retraction → lateral force STOP → RETRACT →
+      // IDLE); the loop is measured whatever the phase, so such a start is counted and retried
+      // until the end.
       bool inserting = false;
       while (!inserting && std::chrono::steady_clock::now() < end) {
         harvest();
@@ -180,7 +180,8 @@ class DdsSoak {
     }
   }
   // Until the controller is in one of `phases` (stamped after the call), harvesting meanwhile.
-  // With or_stroke_end: also once the NID has been at insertion ≤ 0.1 mm for 0.5 s.
+  // With or_stroke_end: also once the NID has been at insertion ≤ 0.1 mm for stall_s (then
+  // false, the phase still RETRACT).
   bool wait_phase(const std::set<Phase>& phases, double timeout_s, bool or_stroke_end = false) {
     const std::int64_t from = wall_ns();
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
@@ -189,8 +190,9 @@ class DdsSoak {
       std::this_thread::sleep_for(std::chrono::milliseconds(200));
       harvest();
       if (have_last_ && last_stamp_ > from && phases.count(last_phase_)) return true;
-      if (or_stroke_end && nid_insertion_ <= 1e-4 && wall_ns() - std::max(from, nid_away_from_zero_) > 500'000'000) {
-        return true;
+      if (or_stroke_end && nid_insertion_ <= 1e-4 &&
+          static_cast<double>(wall_ns() - std::max(from, nid_away_from_zero_)) > options_.stall_s * 1e9) {
+        return false;
       }
     }
     return false;
@@ -198,19 +200,26 @@ class DdsSoak {
   std::string report() const {
     const Quantiles p = quantiles(periods_ms_), c = quantiles(cycle_ms_);
     std::ostringstream o;
-    char buf[512];
+    char buf[1024];
     std::snprintf(buf, sizeof buf,
-                  "{\n  \"wall_s\": %.1f,\n  \"insertions\": %d,\n  \"reached\": %d,\n  \"cycles\": %ld,\n"
+                  "{\n  \"wall_s\": %.1f,\n  \"insertions\": %d,\n  \"reached\": %d,\n  \"retracted_to_idle\": %d,\n"
+                  "  \"cycles\": %ld,\n"
                   "  \"missed_cycles\": %ld,\n  \"probe_lost_samples\": %ld,\n  \"retract_stalls\": %d,\n"
                   "  \"starts_without_insert\": %d,\n"
                   "  \"period_ms\": {\"nominal\": %.3f, \"p50\": %.3f, \"p99\": %.3f, \"max\": %.3f},\n"
                   "  \"cycle_time_ms\": {\"p50\": %.3f, \"p99\": %.3f, \"max\": %.3f},\n",
-                  wall_s_, insertions_, reached_, cycles_, missed_, probe_lost_, retract_stalls_, failed_starts_, 1e3 / options_.nominal_rate_hz, p.p50,
+                  wall_s_, insertions_, reached_, retracted_, cycles_, missed_, probe_lost_, retract_stalls_, failed_starts_, 1e3 / options_.nominal_rate_hz, p.p50,
                   p.p99, p.max, c.p50, c.p99, c.max);
     o << buf;
     o << "  \"other_ends\": {";
     bool first = true;
     for (const auto& [phase, n] : ends_) {
+      o << (first ? "" : ", ") << "\"" << phase << "\": " << n;
+      first = false;
+    }
+    o << "},\n  \"retract_other_ends\": {";
+    first = true;
+    for (const auto& [phase, n] : retract_ends_) {
       o << (first ? "" : ", ") << "\"" << phase << "\": " << n;
       first = false;
     }
@@ -231,10 +240,10 @@ class DdsSoak {
   std::string why_, load_start_;
   std::map<std::string, int> pids_;
   std::map<std::string, long> rss_start_, rss_end_;
-  std::map<std::string, int> ends_;
+  std::map<std::string, int> ends_, retract_ends_;
   std::vector<double> periods_ms_, cycle_ms_;
   long cycles_ = 0, missed_ = 0, probe_lost_ = 0;
-  int insertions_ = 0, reached_ = 0, retract_stalls_ = 0, failed_starts_ = 0;
+  int insertions_ = 0, reached_ = 0, retracted_ = 0, retract_stalls_ = 0, failed_starts_ = 0;
   double nid_insertion_ = 0.0;
   std::int64_t nid_away_from_zero_ = 0;
   bool have_last_ = false;

@@ -20,6 +20,10 @@ TEST(DdsSoak, ShortRunReportsLoopPeriodsMissedCyclesAndRss) {
   const double wall = r["wall_s"].as<double>();
   EXPECT_GE(wall, 6.0);
   EXPECT_GE(r["insertions"].as<int>(), 1);
+  // Each retraction ends in IDLE (before the RETRACT fix it stalled at the NID's stroke end
+  // with the tip in the tissue: the arm had put the NID tip on the surface).
+  EXPECT_GE(r["retracted_to_idle"].as<int>(), 1);
+  EXPECT_EQ(r["retract_stalls"].as<int>(), 0);
   const long cycles = r["cycles"].as<long>();
   const long lost = r["probe_lost_samples"].as<long>();
   const long missed = r["missed_cycles"].as<long>();
