@@ -107,7 +107,10 @@ class DdsSoak {
                                     options_.insert_s);
       ++insertions_;
       if (ended && last_phase_ == Phase::PHASE_REACHED) ++reached_;
-      if (ended && last_phase_ != Phase::PHASE_REACHED) ends_[std::string(nsteer::msgs::phase_name(last_phase_))]++;
+      if (ended && last_phase_ != Phase::PHASE_REACHED) {
+        ends_[std::string(nsteer::msgs::phase_name(last_phase_))]++;
+        reasons_["insert ended in " + std::string(nsteer::msgs::phase_name(last_phase_)) + ": " + last_reason_]++;
+      }
       group_.send(nsteer::system::CommandKind::COMMAND_RETRACT);
       // RETRACT ends in IDLE once the model's tip is retract_clearance_m out: the NID carriage
       // retracts to its stroke end, then the arm backs the needle out (method ③ put the NID tip
@@ -122,6 +125,7 @@ class DdsSoak {
         group_.send(nsteer::system::CommandKind::COMMAND_STOP);
       } else if (last_phase_ != Phase::PHASE_IDLE) {
         retract_ends_[std::string(nsteer::msgs::phase_name(last_phase_))]++;
+        reasons_["retract ended in " + std::string(nsteer::msgs::phase_name(last_phase_)) + ": " + last_reason_]++;
       }
       // Again, until an INSERT: a start can end elsewhere (before the RETRACT fix: ALIGN with
       // the tip still in the tissue after a stalled retraction → lateral force STOP → RETRACT →
@@ -177,6 +181,7 @@ class DdsSoak {
       last_seq_ = s.seq();
       last_stamp_ = s.stamp();
       last_phase_ = s.phase();
+      last_reason_ = s.reason();
     }
   }
   // Until the controller is in one of `phases` (stamped after the call), harvesting meanwhile.
@@ -223,6 +228,17 @@ class DdsSoak {
       o << (first ? "" : ", ") << "\"" << phase << "\": " << n;
       first = false;
     }
+    o << "},\n  \"end_reasons\": {";
+    first = true;
+    for (const auto& [why, n] : reasons_) {
+      std::string quoted;
+      for (const char ch : why) {
+        if (ch == '"' || ch == '\\') quoted += '\\';
+        if (static_cast<unsigned char>(ch) >= 0x20) quoted += ch;
+      }
+      o << (first ? "\n    " : ",\n    ") << "\"" << quoted << "\": " << n;
+      first = false;
+    }
     o << "},\n  \"load_average_start\": " << load_start_ << ",\n  \"load_average_end\": " << load_average()
       << ",\n  \"rss_kb\": {";
     first = true;
@@ -240,7 +256,7 @@ class DdsSoak {
   std::string why_, load_start_;
   std::map<std::string, int> pids_;
   std::map<std::string, long> rss_start_, rss_end_;
-  std::map<std::string, int> ends_, retract_ends_;
+  std::map<std::string, int> ends_, retract_ends_, reasons_;  // reasons_: phase and reason of each other end
   std::vector<double> periods_ms_, cycle_ms_;
   long cycles_ = 0, missed_ = 0, probe_lost_ = 0;
   int insertions_ = 0, reached_ = 0, retracted_ = 0, retract_stalls_ = 0, failed_starts_ = 0;
@@ -250,6 +266,7 @@ class DdsSoak {
   std::uint32_t last_seq_ = 0;
   std::int64_t last_stamp_ = 0;
   Phase last_phase_ = Phase::PHASE_IDLE;
+  std::string last_reason_;
   double wall_s_ = 0.0;
 };
 
