@@ -36,6 +36,7 @@ struct DdsSoakOptions {
   // v_tip 2 mm/s (12.5 s), so 20 s lets every insertion that goes well reach it.
   double insert_s = 20.0;
   double stall_s = 3.0;          // RETRACT with the NID at its stroke end this long: a stall
+  int max_retract_resumes = 5;   // RETRACT again after the ladder stopped a retraction
   double nominal_rate_hz = 125;  // steering_controller rate_hz in sim_gelatin.yaml (its default)
 };
 
@@ -117,15 +118,36 @@ class DdsSoak {
       // on the surface, so the carriage alone leaves 1.5 mm in). A retraction still at the
       // stroke end after stall_s (or still going after 30 s) is a stall: counted, then STOP;
       // insert() sends RESET right behind (system/command keeps both: operator_command QoS).
-      const bool retract_ended =
-          wait_phase({Phase::PHASE_IDLE, Phase::PHASE_STOP, Phase::PHASE_FAULT}, 30.0, /*or_stroke_end=*/true);
-      if (retract_ended && last_phase_ == Phase::PHASE_IDLE) ++retracted_;
-      if (last_phase_ == Phase::PHASE_RETRACT) {
-        ++retract_stalls_;
-        group_.send(nsteer::system::CommandKind::COMMAND_STOP);
-      } else if (last_phase_ != Phase::PHASE_IDLE) {
+      // A retraction the ladder stopped (a stale input on a loaded machine) is resumed from
+      // STOP with RETRACT, as an operator would, up to max_retract_resumes times: a RESET there
+      // would leave the needle in the tissue for the next START.
+      const bool reached_this = last_phase_ == Phase::PHASE_REACHED;
+      for (int resume = 0;; ++resume) {
+        const bool retract_ended =
+            wait_phase({Phase::PHASE_IDLE, Phase::PHASE_STOP, Phase::PHASE_FAULT}, 30.0, /*or_stroke_end=*/true);
+        if (retract_ended && last_phase_ == Phase::PHASE_IDLE) {
+          ++retracted_;
+          if (reached_this) ++full_cycles_;
+          break;
+        }
+        if (last_phase_ == Phase::PHASE_RETRACT) {
+          ++retract_stalls_;
+          group_.send(nsteer::system::CommandKind::COMMAND_STOP);
+          break;
+        }
         retract_ends_[std::string(nsteer::msgs::phase_name(last_phase_))]++;
         reasons_["retract ended in " + std::string(nsteer::msgs::phase_name(last_phase_)) + ": " + last_reason_]++;
+        if (last_phase_ != Phase::PHASE_STOP || resume >= options_.max_retract_resumes) break;
+        // Until the status shows RETRACT (else the next wait would see the old STOP).
+        const std::int64_t t_resume = wall_ns();
+        if (!group_.probe().publish_until<nsteer::system::Command, Status>(
+                "system/command", runtime::Qos::operator_command, group_.command(nsteer::system::CommandKind::COMMAND_RETRACT),
+                "control/status", runtime::Qos::state,
+                [t_resume](const Status& st) { return st.stamp() > t_resume && st.phase() == Phase::PHASE_RETRACT; },
+                std::chrono::seconds(3), std::chrono::milliseconds(500))) {
+          break;  // refused (e.g. inputs still stale): insert() resets and starts again
+        }
+        ++retract_resumes_;
       }
       // Again, until an INSERT: a start can end elsewhere (before the RETRACT fix: ALIGN with
       // the tip still in the tissue after a stalled retraction → lateral force STOP → RETRACT →
@@ -208,12 +230,13 @@ class DdsSoak {
     char buf[1024];
     std::snprintf(buf, sizeof buf,
                   "{\n  \"wall_s\": %.1f,\n  \"insertions\": %d,\n  \"reached\": %d,\n  \"retracted_to_idle\": %d,\n"
+                  "  \"reached_and_retracted\": %d,\n  \"retract_resumes\": %d,\n"
                   "  \"cycles\": %ld,\n"
                   "  \"missed_cycles\": %ld,\n  \"probe_lost_samples\": %ld,\n  \"retract_stalls\": %d,\n"
                   "  \"starts_without_insert\": %d,\n"
                   "  \"period_ms\": {\"nominal\": %.3f, \"p50\": %.3f, \"p99\": %.3f, \"max\": %.3f},\n"
                   "  \"cycle_time_ms\": {\"p50\": %.3f, \"p99\": %.3f, \"max\": %.3f},\n",
-                  wall_s_, insertions_, reached_, retracted_, cycles_, missed_, probe_lost_, retract_stalls_, failed_starts_, 1e3 / options_.nominal_rate_hz, p.p50,
+                  wall_s_, insertions_, reached_, retracted_, full_cycles_, retract_resumes_, cycles_, missed_, probe_lost_, retract_stalls_, failed_starts_, 1e3 / options_.nominal_rate_hz, p.p50,
                   p.p99, p.max, c.p50, c.p99, c.max);
     o << buf;
     o << "  \"other_ends\": {";
@@ -259,7 +282,8 @@ class DdsSoak {
   std::map<std::string, int> ends_, retract_ends_, reasons_;  // reasons_: phase and reason of each other end
   std::vector<double> periods_ms_, cycle_ms_;
   long cycles_ = 0, missed_ = 0, probe_lost_ = 0;
-  int insertions_ = 0, reached_ = 0, retracted_ = 0, retract_stalls_ = 0, failed_starts_ = 0;
+  int insertions_ = 0, reached_ = 0, retracted_ = 0, full_cycles_ = 0, retract_resumes_ = 0, retract_stalls_ = 0,
+      failed_starts_ = 0;
   double nid_insertion_ = 0.0;
   std::int64_t nid_away_from_zero_ = 0;
   bool have_last_ = false;
