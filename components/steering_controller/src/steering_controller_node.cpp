@@ -63,6 +63,11 @@ SteeringControllerNode::Params SteeringControllerNode::Params::load(runtime::Par
                                    "lateral base force |f_lat| above this: STOP, then RETRACT", Range{1e-3, 10.0});
   p.max_depth = r.optional("max_depth_m", p.max_depth, "m", "insertion depth beyond this: STOP, then RETRACT",
                            Range{1e-3, 0.3});
+  p.retract_clearance = r.optional("retract_clearance_m", p.retract_clearance, "m",
+                                   "RETRACT ends once the model's tip is this far out of the tissue", Range{0.0, 0.01});
+  p.nid_stroke_end = r.optional("nid_stroke_end_m", p.nid_stroke_end, "m",
+                                "NID insertion at or below which RETRACT backs the needle out with the arm",
+                                Range{0.0, 0.01});
   p.align_tolerance = r.optional("align_tolerance_rad", p.align_tolerance, "rad", "|sigma| that ends ALIGN", Range{1e-4, 3.2});
   p.align_theta_tolerance = r.optional("align_theta_tolerance_rad", p.align_theta_tolerance, "rad",
                                        "and theta (tip axis to target) that ends ALIGN (pi: sigma only)", Range{1e-4, 3.2});
@@ -228,8 +233,9 @@ SteeringControllerNode::SteeringControllerNode(runtime::Context& ctx, const Para
       });
   ctx.subscribe<nsteer::actuation::NidState>("actuation/nid_state", runtime::Qos::state,
                                              [this](const nsteer::actuation::NidState& m) {
-                                               const bool ok = finite(m.needle_length_outside()) && finite(m.roll());
-                                               nid_.invalid = ok ? "" : "actuation/nid_state: non-finite length or roll";
+                                               const bool ok = finite(m.needle_length_outside()) && finite(m.roll()) &&
+                                                               finite(m.insertion());
+                                               nid_.invalid = ok ? "" : "actuation/nid_state: non-finite insertion, length or roll";
                                                nid_.msg = m;
                                              });
   ctx.subscribe<nsteer::sensing::Wrench>("sensing/wrench", runtime::Qos::sensor, [this](const nsteer::sensing::Wrench& m) {
@@ -259,7 +265,23 @@ void SteeringControllerNode::on_command(const nsteer::system::Command& c) {
   if (!machine_.command(*cmd, c.origin())) {
     ctx_.event(runtime::Severity::warn, "command refused in phase " + std::string(control::phase_name(machine_.phase())) +
                                             ": " + machine_.reason());
+    return;
   }
+  // At once, not at the next cycle: two commands between cycles (STOP, then RESET at once) are
+  // two transitions, each its own event.
+  report_phase();
+}
+
+void SteeringControllerNode::report_phase() {
+  if (machine_.phase() == last_phase_ && machine_.reason() == last_reason_) return;
+  // Against the phase last reported: operator commands change it between cycles too.
+  const bool fault = machine_.phase() == ControllerPhase::fault;
+  const std::string from = machine_.phase() != last_phase_ ? std::string(control::phase_name(last_phase_)) + " -> " : "";
+  ctx_.event(fault ? runtime::Severity::error : machine_.latched() ? runtime::Severity::warn : runtime::Severity::info,
+             from + std::string(control::phase_name(machine_.phase())) + ": " + machine_.reason());
+  ctx_.set_state(fault ? runtime::NodeState::fault : runtime::NodeState::ok, machine_.reason());
+  last_reason_ = machine_.reason();
+  last_phase_ = machine_.phase();
 }
 
 void SteeringControllerNode::check_inputs(runtime::Nanos now, std::string& invalid, std::string& missing,
@@ -354,6 +376,8 @@ void SteeringControllerNode::tick() {
   } else {
     meas.p_0_target = model_.view().X_0_tip * Eigen::Vector3d(0.0, 0.0, 1.0);  // unused: no targeting then
   }
+  // The carriage at the retracted end of its stroke: RETRACT goes on with the arm (controller.hpp).
+  meas.nid_stroke_end = nid_.msg && nid_.invalid.empty() && nid_.msg->insertion() <= params_.nid_stroke_end;
   if (params_.use_measured_force && wrench_.msg && wrench_.msg->valid()) {
     meas.has_force = true;
     meas.f_nid_lat = params_.wrench_sign * Eigen::Vector2d(wrench_.msg->force().x(), wrench_.msg->force().y());
@@ -369,7 +393,7 @@ void SteeringControllerNode::tick() {
   const control::TargetInTip t = control::target_in_tip(model_.view().X_0_tip, meas.p_0_target);
   obs.target_reached = obs.target_valid && t.p_tip_target.z() <= 0.0;
   obs.aligned = std::abs(t.sigma) <= params_.align_tolerance && t.theta <= params_.align_theta_tolerance;
-  obs.needle_out = model_.view().depth <= 0.0;
+  obs.needle_out = model_.view().depth <= -params_.retract_clearance;
   machine_.update(obs, runtime::to_seconds(now));
 
   control::Vector8d v = control::Vector8d::Zero();
@@ -387,17 +411,7 @@ void SteeringControllerNode::tick() {
   }
   v_prev_ = v;
 
-  if (machine_.phase() != last_phase_ || machine_.reason() != last_reason_) {
-    // Against the phase last reported: operator commands change it between cycles too.
-    const bool fault = machine_.phase() == ControllerPhase::fault;
-    const std::string from =
-        machine_.phase() != last_phase_ ? std::string(control::phase_name(last_phase_)) + " -> " : "";
-    ctx_.event(fault ? runtime::Severity::error : machine_.latched() ? runtime::Severity::warn : runtime::Severity::info,
-               from + std::string(control::phase_name(machine_.phase())) + ": " + machine_.reason());
-    ctx_.set_state(fault ? runtime::NodeState::fault : runtime::NodeState::ok, machine_.reason());
-    last_reason_ = machine_.reason();
-    last_phase_ = machine_.phase();
-  }
+  report_phase();
   // Computation time (diagnostic only; the control itself reads time from ctx_.now()).
   const double cycle_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   publish(now, v, cycled && cycle_.ok, cycled && cycle_.ok && target_ok, cycle_time);

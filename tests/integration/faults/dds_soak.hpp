@@ -1,13 +1,14 @@
 // The real-time soak over DDS (issue 9 item 6): sim_gelatin.yaml as processes (no runner,
 // recorder, monitor, console; dds_fault_group.hpp), repeated insertions for a wall-clock
-// duration — RESET + START, insert until REACHED (or insert_s), RETRACT until IDLE, again — with
-// the controller's loop measured from what it publishes: control/status is written once per
-// cycle, so consecutive samples (seq + 1) give the loop period; a period of k nominal periods
-// (k ≥ 2, rounded) is k − 1 missed cycles (the executor skips, not bursts, missed expiries).
-// Samples the probe itself lost (a seq gap) are counted apart and left out of the periods.
-// RSS of every node's process (pid from its heartbeat) from /proc at the first INSERT and at
-// the end. Retraction at 10 mm/s (v_retract_mps) to keep the cycle short. Used by the tool
-// nsteer_dds_soak and the short ctest dds_soak_test.
+// duration — RESET + START, insert until REACHED (or insert_s), RETRACT until IDLE (the NID
+// carriage to its stroke end, then the arm until the tip is out: steering_controller README),
+// again — with the controller's loop measured from what it publishes: control/status is
+// written once per cycle, so consecutive samples (seq + 1) give the loop period; a period of k
+// nominal periods (k ≥ 2, rounded) is k − 1 missed cycles (the executor skips, not bursts,
+// missed expiries). Samples the probe itself lost (a seq gap) are counted apart and left out
+// of the periods. RSS of every node's process (pid from its heartbeat) from /proc at the first
+// INSERT and at the end. Retraction at 10 mm/s (v_retract_mps; the limiter's 5 mm/s caps it)
+// to keep the cycle short. Used by the tool nsteer_dds_soak and the short ctest dds_soak_test.
 #pragma once
 
 #include <unistd.h>
@@ -31,7 +32,11 @@ namespace nsteer::testing {
 
 struct DdsSoakOptions {
   double seconds = 600.0;        // wall time of repeated insertions (after the start-up)
-  double insert_s = 8.0;         // longest INSERT before RETRACT when the target is not reached
+  // Longest INSERT before RETRACT when the target is not reached: the target is 25 mm deep at
+  // v_tip 2 mm/s (12.5 s), so 20 s lets every insertion that goes well reach it.
+  double insert_s = 20.0;
+  double stall_s = 3.0;          // RETRACT with the NID at its stroke end this long: a stall
+  int max_retract_resumes = 5;   // RETRACT again after the ladder stopped a retraction
   double nominal_rate_hz = 125;  // steering_controller rate_hz in sim_gelatin.yaml (its default)
 };
 
@@ -103,30 +108,51 @@ class DdsSoak {
                                     options_.insert_s);
       ++insertions_;
       if (ended && last_phase_ == Phase::PHASE_REACHED) ++reached_;
-      if (ended && last_phase_ != Phase::PHASE_REACHED) ends_[std::string(nsteer::msgs::phase_name(last_phase_))]++;
+      if (ended && last_phase_ != Phase::PHASE_REACHED) {
+        ends_[std::string(nsteer::msgs::phase_name(last_phase_))]++;
+        reasons_["insert ended in " + std::string(nsteer::msgs::phase_name(last_phase_)) + ": " + last_reason_]++;
+      }
       group_.send(nsteer::system::CommandKind::COMMAND_RETRACT);
-      // RETRACT ends in IDLE once the model's tip is out; when the arm's compensation moved the
-      // base forward, the NID can reach its stroke end (0) first and the retraction stalls
-      // there: counted, then STOP (insert() sends RESET + START).
-      // (A retraction still going after 30 s is stopped the same way.)
-      wait_phase({Phase::PHASE_IDLE, Phase::PHASE_STOP, Phase::PHASE_FAULT}, 30.0, /*or_stroke_end=*/true);
-      if (last_phase_ == Phase::PHASE_RETRACT) {
-        ++retract_stalls_;
-        // Until the controller shows STOP: its command reader keeps the last sample only, so a
-        // RESET right behind would replace the STOP before the controller took it.
-        const std::int64_t t_stop = wall_ns();
-        if (!group_.probe().publish_until<nsteer::system::Command, Status>(
-                "system/command", runtime::Qos::operator_command, group_.command(nsteer::system::CommandKind::COMMAND_STOP),
-                "control/status", runtime::Qos::state,
-                [t_stop](const Status& s) { return s.stamp() > t_stop && s.phase() == Phase::PHASE_STOP; },
-                std::chrono::seconds(5), std::chrono::milliseconds(200))) {
-          why_ = "no STOP after a stalled retraction";
+      // RETRACT ends in IDLE once the model's tip is retract_clearance_m out: the NID carriage
+      // retracts to its stroke end, then the arm backs the needle out (method ③ put the NID tip
+      // on the surface, so the carriage alone leaves 1.5 mm in). A retraction still at the
+      // stroke end after stall_s (or still going after 30 s) is a stall: counted, then STOP;
+      // insert() sends RESET right behind (system/command keeps both: operator_command QoS).
+      // A retraction the ladder stopped (a stale input on a loaded machine) is resumed from
+      // STOP with RETRACT, as an operator would, up to max_retract_resumes times: a RESET there
+      // would leave the needle in the tissue for the next START.
+      const bool reached_this = last_phase_ == Phase::PHASE_REACHED;
+      for (int resume = 0;; ++resume) {
+        const bool retract_ended =
+            wait_phase({Phase::PHASE_IDLE, Phase::PHASE_STOP, Phase::PHASE_FAULT}, 30.0, /*or_stroke_end=*/true);
+        if (retract_ended && last_phase_ == Phase::PHASE_IDLE) {
+          ++retracted_;
+          if (reached_this) ++full_cycles_;
           break;
         }
+        if (last_phase_ == Phase::PHASE_RETRACT) {
+          ++retract_stalls_;
+          group_.send(nsteer::system::CommandKind::COMMAND_STOP);
+          break;
+        }
+        retract_ends_[std::string(nsteer::msgs::phase_name(last_phase_))]++;
+        reasons_["retract ended in " + std::string(nsteer::msgs::phase_name(last_phase_)) + ": " + last_reason_]++;
+        if (last_phase_ != Phase::PHASE_STOP || resume >= options_.max_retract_resumes) break;
+        // Until the status shows RETRACT (else the next wait would see the old STOP).
+        const std::int64_t t_resume = wall_ns();
+        if (!group_.probe().publish_until<nsteer::system::Command, Status>(
+                "system/command", runtime::Qos::operator_command, group_.command(nsteer::system::CommandKind::COMMAND_RETRACT),
+                "control/status", runtime::Qos::state,
+                [t_resume](const Status& st) { return st.stamp() > t_resume && st.phase() == Phase::PHASE_RETRACT; },
+                std::chrono::seconds(3), std::chrono::milliseconds(500))) {
+          break;  // refused (e.g. inputs still stale): insert() resets and starts again
+        }
+        ++retract_resumes_;
       }
-      // Again, until an INSERT: a start can end elsewhere (e.g. ALIGN with the tip still in the
-      // tissue after a stalled retraction → lateral force STOP → RETRACT → IDLE); the loop is
-      // measured whatever the phase, so such a start is counted and retried until the end.
+      // Again, until an INSERT: a start can end elsewhere (before the RETRACT fix: ALIGN with
+      // the tip still in the tissue after a stalled retraction → lateral force STOP → RETRACT →
+      // IDLE); the loop is measured whatever the phase, so such a start is counted and retried
+      // until the end.
       bool inserting = false;
       while (!inserting && std::chrono::steady_clock::now() < end) {
         harvest();
@@ -177,10 +203,12 @@ class DdsSoak {
       last_seq_ = s.seq();
       last_stamp_ = s.stamp();
       last_phase_ = s.phase();
+      last_reason_ = s.reason();
     }
   }
   // Until the controller is in one of `phases` (stamped after the call), harvesting meanwhile.
-  // With or_stroke_end: also once the NID has been at insertion ≤ 0.1 mm for 0.5 s.
+  // With or_stroke_end: also once the NID has been at insertion ≤ 0.1 mm for stall_s (then
+  // false, the phase still RETRACT).
   bool wait_phase(const std::set<Phase>& phases, double timeout_s, bool or_stroke_end = false) {
     const std::int64_t from = wall_ns();
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
@@ -189,8 +217,9 @@ class DdsSoak {
       std::this_thread::sleep_for(std::chrono::milliseconds(200));
       harvest();
       if (have_last_ && last_stamp_ > from && phases.count(last_phase_)) return true;
-      if (or_stroke_end && nid_insertion_ <= 1e-4 && wall_ns() - std::max(from, nid_away_from_zero_) > 500'000'000) {
-        return true;
+      if (or_stroke_end && nid_insertion_ <= 1e-4 &&
+          static_cast<double>(wall_ns() - std::max(from, nid_away_from_zero_)) > options_.stall_s * 1e9) {
+        return false;
       }
     }
     return false;
@@ -198,20 +227,39 @@ class DdsSoak {
   std::string report() const {
     const Quantiles p = quantiles(periods_ms_), c = quantiles(cycle_ms_);
     std::ostringstream o;
-    char buf[512];
+    char buf[1024];
     std::snprintf(buf, sizeof buf,
-                  "{\n  \"wall_s\": %.1f,\n  \"insertions\": %d,\n  \"reached\": %d,\n  \"cycles\": %ld,\n"
+                  "{\n  \"wall_s\": %.1f,\n  \"insertions\": %d,\n  \"reached\": %d,\n  \"retracted_to_idle\": %d,\n"
+                  "  \"reached_and_retracted\": %d,\n  \"retract_resumes\": %d,\n"
+                  "  \"cycles\": %ld,\n"
                   "  \"missed_cycles\": %ld,\n  \"probe_lost_samples\": %ld,\n  \"retract_stalls\": %d,\n"
                   "  \"starts_without_insert\": %d,\n"
                   "  \"period_ms\": {\"nominal\": %.3f, \"p50\": %.3f, \"p99\": %.3f, \"max\": %.3f},\n"
                   "  \"cycle_time_ms\": {\"p50\": %.3f, \"p99\": %.3f, \"max\": %.3f},\n",
-                  wall_s_, insertions_, reached_, cycles_, missed_, probe_lost_, retract_stalls_, failed_starts_, 1e3 / options_.nominal_rate_hz, p.p50,
+                  wall_s_, insertions_, reached_, retracted_, full_cycles_, retract_resumes_, cycles_, missed_, probe_lost_, retract_stalls_, failed_starts_, 1e3 / options_.nominal_rate_hz, p.p50,
                   p.p99, p.max, c.p50, c.p99, c.max);
     o << buf;
     o << "  \"other_ends\": {";
     bool first = true;
     for (const auto& [phase, n] : ends_) {
       o << (first ? "" : ", ") << "\"" << phase << "\": " << n;
+      first = false;
+    }
+    o << "},\n  \"retract_other_ends\": {";
+    first = true;
+    for (const auto& [phase, n] : retract_ends_) {
+      o << (first ? "" : ", ") << "\"" << phase << "\": " << n;
+      first = false;
+    }
+    o << "},\n  \"end_reasons\": {";
+    first = true;
+    for (const auto& [why, n] : reasons_) {
+      std::string quoted;
+      for (const char ch : why) {
+        if (ch == '"' || ch == '\\') quoted += '\\';
+        if (static_cast<unsigned char>(ch) >= 0x20) quoted += ch;
+      }
+      o << (first ? "\n    " : ",\n    ") << "\"" << quoted << "\": " << n;
       first = false;
     }
     o << "},\n  \"load_average_start\": " << load_start_ << ",\n  \"load_average_end\": " << load_average()
@@ -231,16 +279,18 @@ class DdsSoak {
   std::string why_, load_start_;
   std::map<std::string, int> pids_;
   std::map<std::string, long> rss_start_, rss_end_;
-  std::map<std::string, int> ends_;
+  std::map<std::string, int> ends_, retract_ends_, reasons_;  // reasons_: phase and reason of each other end
   std::vector<double> periods_ms_, cycle_ms_;
   long cycles_ = 0, missed_ = 0, probe_lost_ = 0;
-  int insertions_ = 0, reached_ = 0, retract_stalls_ = 0, failed_starts_ = 0;
+  int insertions_ = 0, reached_ = 0, retracted_ = 0, full_cycles_ = 0, retract_resumes_ = 0, retract_stalls_ = 0,
+      failed_starts_ = 0;
   double nid_insertion_ = 0.0;
   std::int64_t nid_away_from_zero_ = 0;
   bool have_last_ = false;
   std::uint32_t last_seq_ = 0;
   std::int64_t last_stamp_ = 0;
   Phase last_phase_ = Phase::PHASE_IDLE;
+  std::string last_reason_;
   double wall_s_ = 0.0;
 };
 

@@ -66,6 +66,8 @@ class SteeringControllerNode : public runtime::Node {
     double stop_dwell = 0.5;           // s in STOP after a limit before RETRACT
     double max_lateral_force = 1.0;    // N, |f_lat| above it: STOP then RETRACT
     double max_depth = 0.1;            // m, insertion depth beyond it: STOP then RETRACT
+    double retract_clearance = 5e-4;   // m, RETRACT ends once the model's tip is this far out of the tissue
+    double nid_stroke_end = 1e-4;      // m, NID insertion at or below which RETRACT backs out with the arm
     double align_tolerance = 0.1;      // rad, |σ| that ends ALIGN
     double align_theta_tolerance = 0.02;  // rad, and θ (tip axis to target) that ends ALIGN
     bool use_measured_force = true;    // e5 rate from sensing/wrench (else from the model)
@@ -105,6 +107,8 @@ class SteeringControllerNode : public runtime::Node {
   };
 
   void on_command(const nsteer::system::Command& c);
+  // An event (and the node state) when the phase or its reason changed since the last report.
+  void report_phase();
   void tick();
   // First problem among the inputs required in the current phase (empty strings: none); the
   // target is not among them: a stale one counts as lost (target_lost says why).
