@@ -85,6 +85,7 @@ function(nsteer_add_test name)
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_DEPS} nsteer_test_main)
   _nsteer_common(${name})
+  target_precompile_headers(${name} REUSE_FROM nsteer_test_main)  # tests/CMakeLists.txt
   add_test(NAME ${name} COMMAND ${name})
   if(NOT ARG_TIMEOUT)
     set(ARG_TIMEOUT 120)

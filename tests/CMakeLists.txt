@@ -2,6 +2,18 @@
 # the test as skipped, never passed.
 add_library(nsteer_test_main STATIC support/test_main.cpp)
 target_link_libraries(nsteer_test_main PUBLIC GTest::gtest)
+# One precompiled header for every test (nsteer_add_test reuses it): gtest, Eigen and yaml-cpp
+# are most of a test file's compile time (≈ 4–5 s of front end per file here, measured with
+# -fsyntax-only on an include-only file). Built with the tests' own flags; a test compiled with
+# other flags (a sanitizer, another -O) finds it invalid and parses the headers as before.
+# Public: a test without Eigen of its own still compiles the header's text if the PCH is not used.
+target_include_directories(nsteer_test_main SYSTEM PUBLIC $<TARGET_PROPERTY:Eigen3::Eigen,INTERFACE_INCLUDE_DIRECTORIES>
+                                                          $<TARGET_PROPERTY:yaml-cpp,INTERFACE_INCLUDE_DIRECTORIES>)
+_nsteer_common(nsteer_test_main)
+target_precompile_headers(nsteer_test_main PRIVATE
+  <algorithm> <chrono> <cmath> <cstdint> <filesystem> <fstream> <functional> <map> <memory> <optional>
+  <set> <sstream> <string> <thread> <vector>
+  <gtest/gtest.h> <Eigen/Core> <Eigen/Geometry> <yaml-cpp/yaml.h>)
 # The component-test harness (tests/support/README.md): nsteer::test_support.
 add_subdirectory(support)
 

@@ -2,6 +2,8 @@
 // have a shared-memory segment, never one id twice in a process, never a port above 65535.
 #include <nsteer/dds/participant_id.hpp>
 
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -31,7 +33,7 @@ long user_port(int domain, int id) { return 7400 + 250L * domain + 11 + 2L * id;
 
 TEST(ParticipantId, SkipsIdsWhosePortsHaveASegmentAndIdsGivenBefore) {
   ShmDir shm;
-  const fdds::DomainParticipantQos qos;
+  const fdds::DomainParticipantQos& qos = fdds::PARTICIPANT_QOS_DEFAULT;
   constexpr int kDomain = 201;  // each test its own domain: ids given out stay given in this process
   const int first = choose_participant_id(qos, kDomain, shm.dir);
   ASSERT_GE(first, 0);
@@ -46,7 +48,7 @@ TEST(ParticipantId, SkipsIdsWhosePortsHaveASegmentAndIdsGivenBefore) {
 
 TEST(ParticipantId, EveryIdTakenGivesAnIdNotGivenBeforeThenNone) {
   ShmDir shm;
-  const fdds::DomainParticipantQos qos;
+  const fdds::DomainParticipantQos& qos = fdds::PARTICIPANT_QOS_DEFAULT;
   constexpr int kDomain = 202;
   for (int id = 0; id < 120; ++id) shm.segment(meta_port(kDomain, id));
   std::set<int> ids;
@@ -60,7 +62,7 @@ TEST(ParticipantId, EveryIdTakenGivesAnIdNotGivenBeforeThenNone) {
 
 TEST(ParticipantId, PortsStayBelow65536OnTheLastDomain) {
   ShmDir shm;
-  const fdds::DomainParticipantQos qos;
+  const fdds::DomainParticipantQos& qos = fdds::PARTICIPANT_QOS_DEFAULT;
   std::set<int> ids;
   for (int k = 0; k < 200; ++k) {
     const int id = choose_participant_id(qos, 232, shm.dir);
@@ -72,11 +74,11 @@ TEST(ParticipantId, PortsStayBelow65536OnTheLastDomain) {
 }
 
 TEST(ParticipantId, AProfileIdIsKept) {
-  fdds::DomainParticipantQos qos;
+  fdds::DomainParticipantQos qos = fdds::PARTICIPANT_QOS_DEFAULT;
   qos.wire_protocol().participant_id = 7;
   assign_participant_id(qos, 203);
   EXPECT_EQ(qos.wire_protocol().participant_id, 7);
-  fdds::DomainParticipantQos chosen;
+  fdds::DomainParticipantQos chosen = fdds::PARTICIPANT_QOS_DEFAULT;
   assign_participant_id(chosen, 203);
   EXPECT_GE(chosen.wire_protocol().participant_id, 0);
   EXPECT_NE(chosen.wire_protocol().participant_id, -1);

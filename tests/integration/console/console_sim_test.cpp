@@ -129,7 +129,7 @@ TEST(ConsoleSim, PageOnTheSimulatedSystemOverDds) {
   probe.listen<ControllerStatus>("control/status", runtime::Qos::state);
   probe.listen<nsteer::system::Command>("system/command", runtime::Qos::operator_command);
 
-  // Fast DDS 2.9 here now and then segfaults a process at start-up (controller_kill_test): the
+  // Fast DDS 2.9 here now and then segfaults a process at start-up (dds_fault_group.hpp): the
   // launch then stops at once. Such a start is retried (at most 3 starts).
   std::unique_ptr<ChildProcess> launcher;
   std::string url;

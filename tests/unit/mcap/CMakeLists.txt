@@ -17,5 +17,7 @@ target_compile_options(nsteer_mcap_asan PRIVATE ${NSTEER_WARNINGS} ${asan_flags}
 target_link_options(nsteer_mcap_asan PUBLIC -fsanitize=address,undefined)
 nsteer_add_test(mcap_corruption_asan_test SOURCES corruption_test.cpp DEPS nsteer_mcap_asan LABELS unit recording)
 target_compile_options(mcap_corruption_asan_test PRIVATE ${asan_flags})
+# Its own flags (sanitizers, -O1): the tests' shared precompiled header does not fit it.
+set_target_properties(mcap_corruption_asan_test PROPERTIES DISABLE_PRECOMPILE_HEADERS ON)
 set_property(TEST mcap_corruption_asan_test APPEND PROPERTY ENVIRONMENT
              "ASAN_OPTIONS=detect_leaks=1:abort_on_error=1;UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1")
