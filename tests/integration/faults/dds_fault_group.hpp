@@ -66,7 +66,14 @@ class FaultGroup {
     namespace fs = std::filesystem;
     fs::remove_all(dir_);
     fs::create_directories(dir_);
-    // Deeper target than the one-fault harness: several insertions in a row must not reach it.
+    // UDP between the processes (loopback), not shared memory: Fast DDS 2.9's shared-memory
+    // transport holds a writer for up to its 1 s port health check when a reader's process is
+    // frozen or dead, and may then recreate the port under a resumed reader, which from then on
+    // receives nothing (seen here: "no INSERT after SIGCONT em_tracker", an arm state 0.15 s
+    // stale right after a SIGKILL of ft_sensor). Those are transport effects the default
+    // profile has (deploy/README.md); these groups time the nodes' reactions.
+    launch_.root()["qos_profile"] = "udp_only";
+    // A deep target: several insertions in a row must not reach it.
     set("sim_world", "target_mm", YAML::Load("[1.5, -1.0, 45.0]"));
     set("steering_controller", "v_tip_mps", YAML::Load("0.004"));
     set("steering_controller", "align_timeout_s", YAML::Load("0.5"));
