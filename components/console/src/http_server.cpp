@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cctype>
 #include <fstream>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <vector>
@@ -115,15 +116,26 @@ HttpServer::HttpServer(HttpOptions options, SharedSnapshot& snapshot, CommandGat
     });
   }
 
-  svr.Get("/api/state", [this](const httplib::Request& req, httplib::Response& res) {
+  // The viewer's id (?client=, else its address) when it may be served; otherwise the refusal
+  // (400 for a malformed id, 503 past max_clients) is already in `res`.
+  auto admit = [this](const httplib::Request& req, httplib::Response& res) -> std::optional<std::string> {
     std::string id = req.has_param("client") ? req.get_param_value("client") : req.remote_addr;
     if (req.has_param("client") && !valid_client_id(id)) {
-      return send_error(res, 400, "client id must be 1-64 of [A-Za-z0-9_-]");
+      send_error(res, 400, "client id must be 1-64 of [A-Za-z0-9_-]");
+      return std::nullopt;
     }
     if (!admit_client(id)) {
       res.set_header("Retry-After", "5");
-      return send_error(res, 503, "too many clients (max_clients " + std::to_string(options_.max_clients) + ")");
+      send_error(res, 503, "too many clients (max_clients " + std::to_string(options_.max_clients) + ")");
+      return std::nullopt;
     }
+    return id;
+  };
+
+  svr.Get("/api/state", [this, admit](const httplib::Request& req, httplib::Response& res) {
+    const auto admitted = admit(req, res);
+    if (!admitted) return;
+    const std::string id = *admitted;
     const auto state = snapshot_.get().state_json;
     if (!state) return send_error(res, 503, "no state yet");
     send_json(res, 200, *state);
@@ -133,15 +145,10 @@ HttpServer::HttpServer(HttpOptions options, SharedSnapshot& snapshot, CommandGat
   // (state_rate_hz): no request per update, no round trip. Each stream holds one worker thread
   // for as long as the viewer watches, so there are at most max_clients streams (the pool has
   // 2 max_clients + 4 workers: commands always find one).
-  svr.Get("/api/stream", [this](const httplib::Request& req, httplib::Response& res) {
-    std::string id = req.has_param("client") ? req.get_param_value("client") : req.remote_addr;
-    if (req.has_param("client") && !valid_client_id(id)) {
-      return send_error(res, 400, "client id must be 1-64 of [A-Za-z0-9_-]");
-    }
-    if (!admit_client(id)) {
-      res.set_header("Retry-After", "5");
-      return send_error(res, 503, "too many clients (max_clients " + std::to_string(options_.max_clients) + ")");
-    }
+  svr.Get("/api/stream", [this, admit](const httplib::Request& req, httplib::Response& res) {
+    const auto admitted = admit(req, res);
+    if (!admitted) return;
+    const std::string id = *admitted;
     if (streams_.fetch_add(1) >= options_.max_clients) {
       streams_.fetch_sub(1);
       res.set_header("Retry-After", "5");

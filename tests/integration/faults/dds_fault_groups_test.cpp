@@ -82,6 +82,22 @@ void expect_arm_at_rest(FaultGroup& g, std::int64_t after, const std::string& wh
   EXPECT_LT(std::hypot(arm->v_0_tcp().x(), arm->v_0_tcp().y(), arm->v_0_tcp().z()), 1e-5) << what;
 }
 
+// Tracking lost (target_max_age_s 1 s) → HOLD, then RETRACT after tracking_lost_timeout_s (1 s).
+// HOLD keeps the motion compensation on: the NID may still move with the tissue, so only the
+// controller's reaction is timed.
+void expect_hold_then_retract(FaultGroup& g, int sig) {
+  const auto hold = inject<nsteer::imaging::Target>(g, "tracker", sig, Phase::PHASE_HOLD, {"imaging/target", 1.0},
+                                                    /*needle_observable=*/false);
+  ASSERT_TRUE(hold);
+  const auto retract = g.phase(Phase::PHASE_RETRACT, 3s);
+  ASSERT_TRUE(retract) << g.logs();
+  const double held_ms = g.ms_after(hold->stamp(), retract->stamp());
+  std::printf("%s target_tracker: RETRACT %.1f ms after HOLD (tracking_lost_timeout_s 1 s)\n",
+              sig == SIGKILL ? "SIGKILL" : "SIGSTOP", held_ms);
+  EXPECT_GE(held_ms, 1000.0 - 20.0);
+  EXPECT_LE(held_ms, 1000.0 + kGoalMs);
+}
+
 // Frozen, then resumed: ft_sensor, em_tracker, needle_estimator, then target_tracker (last:
 // the tracking-lost ladder ends in RETRACT).
 TEST(DdsFaultGroups, FrozenSensorsEstimatorAndTracker) {
@@ -111,18 +127,8 @@ TEST(DdsFaultGroups, FrozenSensorsEstimatorAndTracker) {
   g.signal("estimator", SIGCONT);
   ASSERT_TRUE(g.insert()) << "no INSERT after SIGCONT needle_estimator\n" << g.logs();
 
-  // Tracking lost (target_max_age_s 1 s) → HOLD, then RETRACT after tracking_lost_timeout_s (1 s).
-  // HOLD keeps the motion compensation on: the NID may still move with the tissue, so only the
-  // controller's reaction is timed.
-  const auto hold = inject<nsteer::imaging::Target>(g, "tracker", SIGSTOP, Phase::PHASE_HOLD, {"imaging/target", 1.0},
-                                                    /*needle_observable=*/false);
-  ASSERT_TRUE(hold);
-  const auto retract = g.phase(Phase::PHASE_RETRACT, 3s);
-  ASSERT_TRUE(retract) << g.logs();
-  const double held_ms = g.ms_after(hold->stamp(), retract->stamp());
-  std::printf("SIGSTOP target_tracker: RETRACT %.1f ms after HOLD (tracking_lost_timeout_s 1 s)\n", held_ms);
-  EXPECT_GE(held_ms, 1000.0 - 20.0);
-  EXPECT_LE(held_ms, 1000.0 + kGoalMs);
+  expect_hold_then_retract(g, SIGSTOP);
+  if (HasFatalFailure()) return;
   std::printf("group wall time after start-up: %.1f s\n",
               std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
 }
@@ -264,15 +270,8 @@ TEST(DdsFaultGroups, EstimatorTrackerNidAndController) {
 
   // Not restarted: a new target_tracker starts from its configured initial circle, and the
   // target has moved with the tissue since (it reports the target lost).
-  const auto hold = inject<nsteer::imaging::Target>(g, "tracker", SIGKILL, Phase::PHASE_HOLD, {"imaging/target", 1.0},
-                                                    /*needle_observable=*/false);
-  ASSERT_TRUE(hold);
-  const auto retract = g.phase(Phase::PHASE_RETRACT, 3s);
-  ASSERT_TRUE(retract) << g.logs();
-  const double held_ms = g.ms_after(hold->stamp(), retract->stamp());
-  std::printf("SIGKILL target_tracker: RETRACT %.1f ms after HOLD (tracking_lost_timeout_s 1 s)\n", held_ms);
-  EXPECT_GE(held_ms, 1000.0 - 20.0);
-  EXPECT_LE(held_ms, 1000.0 + kGoalMs);
+  expect_hold_then_retract(g, SIGKILL);
+  if (HasFatalFailure()) return;
 
   // The controller dies while it retracts the needle.
   std::this_thread::sleep_for(300ms);
