@@ -1,20 +1,17 @@
-# Fault injection in virtual time: the closed loop (tools/nsteer/src/closed_loop.*) with one
-# fault per test, compiled like closed_loop_test with only the components it composes.
-set(_cli ${CMAKE_SOURCE_DIR}/tools/nsteer)
+# Fault injection in virtual time: the closed loop (library nsteer_closed_loop) with one fault
+# per test, linked like closed_loop_test with only the components it composes.
 nsteer_add_test(faults_test
-  SOURCES faults_test.cpp ${_cli}/src/closed_loop.cpp ${_cli}/src/experiment.cpp ${_cli}/src/command.cpp
+  SOURCES faults_test.cpp
   DEPS "$<LINK_LIBRARY:WHOLE_ARCHIVE,nsteer_sim_world_node,nsteer_phantom_motion_node,nsteer_robot_driver_node,nsteer_nid_driver_node,nsteer_em_tracker_node,nsteer_ft_sensor_node,nsteer_us_imager_node,nsteer_target_tracker_node,nsteer_needle_estimator_node,nsteer_steering_controller_node,nsteer_insertion_runner_node>"
-       nsteer::msgs nsteer::sim
+       nsteer_closed_loop nsteer::msgs nsteer::sim
   LABELS integration safety)
-target_include_directories(faults_test PRIVATE ${_cli}/include ${_cli}/src)
 
 # RETRACT to the end in virtual time: the NID stroke used up, the arm takes the tip out.
 nsteer_add_test(retract_test
-  SOURCES retract_test.cpp ${_cli}/src/closed_loop.cpp ${_cli}/src/experiment.cpp ${_cli}/src/command.cpp
+  SOURCES retract_test.cpp
   DEPS "$<LINK_LIBRARY:WHOLE_ARCHIVE,nsteer_sim_world_node,nsteer_phantom_motion_node,nsteer_robot_driver_node,nsteer_nid_driver_node,nsteer_em_tracker_node,nsteer_ft_sensor_node,nsteer_us_imager_node,nsteer_target_tracker_node,nsteer_needle_estimator_node,nsteer_steering_controller_node,nsteer_insertion_runner_node>"
-       nsteer::msgs nsteer::sim
+       nsteer_closed_loop nsteer::msgs nsteer::sim
   LABELS integration safety)
-target_include_directories(retract_test PRIVATE ${_cli}/include ${_cli}/src)
 
 # Every tests/fixtures/bad_config/<component>/*.yaml refused by the registry naming file and key.
 nsteer_add_test(bad_config_test SOURCES bad_config_test.cpp
@@ -71,7 +68,6 @@ set_tests_properties(dds_soak_test PROPERTIES LABELS "integration;safety" TIMEOU
 
 # Soak in virtual time: bin/nsteer_soak (a tool, not run by ctest; usage in soak.cpp).
 nsteer_add_executable(nsteer_soak
-  SOURCES soak.cpp ${_cli}/src/closed_loop.cpp ${_cli}/src/experiment.cpp ${_cli}/src/command.cpp
+  SOURCES soak.cpp
   DEPS "$<LINK_LIBRARY:WHOLE_ARCHIVE,nsteer_sim_world_node,nsteer_phantom_motion_node,nsteer_robot_driver_node,nsteer_nid_driver_node,nsteer_em_tracker_node,nsteer_ft_sensor_node,nsteer_us_imager_node,nsteer_target_tracker_node,nsteer_needle_estimator_node,nsteer_steering_controller_node,nsteer_insertion_runner_node>"
-       nsteer::msgs nsteer::sim)
-target_include_directories(nsteer_soak PRIVATE ${_cli}/include ${_cli}/src)
+       nsteer_closed_loop nsteer::msgs nsteer::sim)
