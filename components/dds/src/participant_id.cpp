@@ -46,8 +46,8 @@ int choose_participant_id(const eprosima::fastdds::dds::DomainParticipantQos& qo
     const int id = (start + k) % count;
     if (given.contains({domain, id})) continue;
     if (fallback < 0) fallback = id;
-    const long meta = static_cast<long>(port.portBase) + static_cast<long>(port.domainIDGain) * domain +
-                      port.offsetd1 + static_cast<long>(port.participantIDGain) * id;
+    // Fast DDS's own formula (metatraffic unicast, offset d1); user unicast is offset d3 instead.
+    const long meta = port.getUnicastPort(static_cast<uint32_t>(domain), static_cast<uint32_t>(id));
     const long user = meta - port.offsetd1 + port.offsetd3;
     if (!segment_exists(shm_dir, meta) && !segment_exists(shm_dir, user)) {
       given.insert({domain, id});

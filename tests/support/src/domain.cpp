@@ -1,5 +1,7 @@
 #include <nsteer/testing/domain.hpp>
 
+#include <fastdds/rtps/common/PortParameters.h>
+
 #include <stdexcept>
 #include <string>
 
@@ -17,10 +19,12 @@ constexpr int kDomainCount = 130;  // [100, 229]: Fast DDS ports stay below 6553
 // Shared-memory port segments left in /dev/shm by processes of earlier tests on this domain (a
 // SIGKILLed victim, a child killed at a timeout): no live test uses the domain now (its lock is
 // ours), so they are dead, and a port Fast DDS finds dead is removed and recreated while others
-// may still write into the old one (components/dds participant_id.hpp). Default port parameters.
+// may still write into the old one (components/dds participant_id.hpp). Fast DDS's default
+// port parameters (the tests' profiles do not change them): the domain's whole port block.
 void remove_dead_shm_ports(int domain) {
-  const long first = 7400 + 250L * domain;
-  for (long port = first; port < first + 250; ++port) {
+  const eprosima::fastrtps::rtps::PortParameters ports;
+  const long first = static_cast<long>(ports.portBase) + static_cast<long>(ports.domainIDGain) * domain;
+  for (long port = first; port < first + ports.domainIDGain; ++port) {
     for (const char* suffix : {"", "_el"}) {
       const std::string name = "/dev/shm/fastrtps_port" + std::to_string(port) + suffix;
       ::unlink(name.c_str());
