@@ -3,8 +3,8 @@
 add_library(nsteer_test_main STATIC support/test_main.cpp)
 target_link_libraries(nsteer_test_main PUBLIC GTest::gtest)
 # One precompiled header for every test (nsteer_add_test reuses it): gtest, Eigen and yaml-cpp
-# are most of a test file's compile time (≈ 4–5 s of front end per file here, measured with
-# -fsyntax-only on an include-only file). Built with the tests' own flags; a test compiled with
+# parsed once. 10 random test files compiled with / without it on a quiet machine: 58.8 / 75.7 s
+# CPU (−22 %, 14 Dec 2026); building it costs 16 s once. Built with the tests' own flags; a test compiled with
 # other flags (a sanitizer, another -O) finds it invalid and parses the headers as before.
 # Public: a test without Eigen of its own still compiles the header's text if the PCH is not used.
 target_include_directories(nsteer_test_main SYSTEM PUBLIC $<TARGET_PROPERTY:Eigen3::Eigen,INTERFACE_INCLUDE_DIRECTORIES>
