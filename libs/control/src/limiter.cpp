@@ -50,25 +50,29 @@ LimiterResult limit(const Vector8d& v_desired, const Vector8d& v_prev, double dt
   acc << Eigen::Vector3d::Constant(p.max_linear_acceleration), Eigen::Vector3d::Constant(p.max_angular_acceleration),
       p.max_insertion_acceleration, p.max_roll_acceleration;
 
-  // Velocity: largest α ∈ [0, 1] with lo ≤ α·v ≤ hi (lo ≤ 0 ≤ hi, so α = 0 always fits).
-  double alpha = 1.0;
-  for (int i = 0; i < kInputs; ++i) {
-    const double vi = v_desired(i);
-    if (vi > hi(i)) alpha = std::min(alpha, hi(i) / vi);
-    if (vi < lo(i)) alpha = std::min(alpha, lo(i) / vi);
+  // Two groups, each with its own factors (limiter.hpp): the base and insertion [0, kRoll), the roll.
+  constexpr int kGroups[2][2] = {{0, kRoll}, {kRoll, kInputs}};
+  Vector8d delta;
+  for (const auto& g : kGroups) {
+    // Velocity: largest α ∈ [0, 1] with lo ≤ α·v ≤ hi (lo ≤ 0 ≤ hi, so α = 0 always fits).
+    double alpha = 1.0;
+    for (int i = g[0]; i < g[1]; ++i) {
+      const double vi = v_desired(i);
+      if (vi > hi(i)) alpha = std::min(alpha, hi(i) / vi);
+      if (vi < lo(i)) alpha = std::min(alpha, lo(i) / vi);
+    }
+    out.velocity_limited = out.velocity_limited || alpha < 1.0;
+    const auto n = g[1] - g[0];
+    delta.segment(g[0], n) = alpha * v_desired.segment(g[0], n) - v_prev.segment(g[0], n);
+    // Acceleration: largest β ∈ [0, 1] with |β·Δ_i| ≤ a_i·dt.
+    double beta = 1.0;
+    for (int i = g[0]; i < g[1]; ++i) {
+      const double step = acc(i) * dt;
+      if (std::abs(delta(i)) > step) beta = std::min(beta, step / std::abs(delta(i)));
+    }
+    out.acceleration_limited = out.acceleration_limited || beta < 1.0;
+    out.v.segment(g[0], n) = v_prev.segment(g[0], n) + beta * delta.segment(g[0], n);
   }
-  out.velocity_limited = alpha < 1.0;
-  const Vector8d v_target = alpha * v_desired;
-
-  // Acceleration: largest β ∈ [0, 1] with |β·Δ_i| ≤ a_i·dt.
-  const Vector8d delta = v_target - v_prev;
-  double beta = 1.0;
-  for (int i = 0; i < kInputs; ++i) {
-    const double step = acc(i) * dt;
-    if (std::abs(delta(i)) > step) beta = std::min(beta, step / std::abs(delta(i)));
-  }
-  out.acceleration_limited = beta < 1.0;
-  out.v = v_prev + beta * delta;
   // Rounding of the convex combination may land an ulp outside: clamp (never changes the
   // direction by more than rounding).
   out.v = out.v.cwiseMin(hi).cwiseMax(lo);

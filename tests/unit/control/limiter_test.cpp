@@ -1,5 +1,6 @@
 // Limiter properties: sine sweeps far beyond the limits never exceed them, one scale factor
-// keeps the direction, non-finite input gives zero.
+// keeps the direction of the base-and-insertion group, the roll is limited on its own, non-finite
+// input gives zero.
 #include <nsteer/control/limiter.hpp>
 
 #include <cmath>
@@ -83,6 +84,35 @@ TEST(Limiter, OneFactorKeepsTheDirection) {
   EXPECT_TRUE(r.velocity_limited);
   EXPECT_NEAR(r.v(kVx), p.max_linear_velocity, 1e-15);
   EXPECT_NEAR(r.v(kVy), 0.25 * p.max_linear_velocity, 1e-15);
+}
+
+TEST(Limiter, TheRollSaturatesWithoutSlowingTheBase) {
+  LimiterParams p;
+  const double dt = 0.008;
+  Vector8d v_prev = Vector8d::Zero();
+  v_prev(kVx) = 2e-3;
+  v_prev(kInsert) = 2e-3;
+  v_prev(kRoll) = -p.max_roll_velocity;
+  Vector8d v = v_prev;
+  v(kVx) = 2.1e-3;                          // inside both boxes
+  v(kRoll) = 4.0 * p.max_roll_velocity;     // roll reversal: beyond its velocity and acceleration
+  const LimiterResult r = limit(v, v_prev, dt, p);
+  EXPECT_TRUE(r.velocity_limited);
+  EXPECT_TRUE(r.acceleration_limited);
+  EXPECT_NEAR(r.v(kRoll), -p.max_roll_velocity + p.max_roll_acceleration * dt, 1e-12);
+  EXPECT_NEAR(r.v(kVx), 2.1e-3, 1e-15);     // one factor for all eight would have given ≈ 2.0e-3
+  EXPECT_NEAR(r.v(kInsert), 2e-3, 1e-15);
+
+  // And the base group keeps its own direction when it saturates, whatever the roll does.
+  v = Vector8d::Zero();
+  v(kVx) = 4.0 * p.max_linear_velocity;
+  v(kWz) = 0.5 * p.max_angular_velocity;
+  v(kRoll) = 0.1;
+  p.max_linear_acceleration = p.max_angular_acceleration = 1e9;
+  const LimiterResult s = limit(v, Vector8d::Zero(), dt, p);
+  EXPECT_NEAR(s.v(kVx), p.max_linear_velocity, 1e-15);
+  EXPECT_NEAR(s.v(kWz), 0.125 * p.max_angular_velocity, 1e-15);
+  EXPECT_NEAR(s.v(kRoll), 0.1, 1e-15);
 }
 
 TEST(Limiter, NonFiniteInputOrBadDtGivesZero) {
