@@ -10,6 +10,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -17,8 +18,10 @@
 #include <gtest/gtest.h>
 
 #include <nsteer/msgs/eigen.hpp>
+#include <nsteer/sim/cell.hpp>
 
 #include "control.h"
+#include "estimation.h"
 #include "sim.h"
 #include "system.h"
 
@@ -179,6 +182,164 @@ TEST(Retract, BreathingAlongAndAcrossTheNeedle) {
 // true tip must be out when RETRACT ends (retract_clearance_m 0.5 mm).
 TEST(Retract, BreathingAcrossTheNeedleTipTrulyOut) {
   expect_retracted_and_restarted(insert_retract_restart(Eigen::Vector3d(0.0, 0.0, 7.0), 4.0), 0.0);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Repeated full insertions (issue 9, the 10-minute soak: 38 of 43 starts ended in ALIGN with
+// |f_lat| > 1 N). START → REACHED → RETRACT → IDLE → 1 s → START …, `cycles` times, in the
+// soak's breathing tissue, all from a probe. Per START: the controller's model depth
+// (control/status) next to sim/truth; per REACHED: the true targeting error.
+
+struct CycleStart {
+  Nanos t;
+  double model_depth;     // m, control/status depth at the START
+  double true_depth;      // m, sim/truth depth
+  double phantom_normal;  // m, sim/truth p_0_phantom along the surface normal (F0 +x)
+  double nid_normal;      // m, true NID tip below the moving surface (F0 x, positive = in the tissue)
+  double shift_normal;    // m, R_0_nid·(tissue_offset, 0) along the surface normal (what the model shifted)
+};
+struct CycleEnd {
+  Nanos t;
+  Phase phase;          // REACHED, or the phase that ended the cycle otherwise
+  std::string reason;
+  double error_mm;      // true target centre to the true tip axis (sim/truth), at REACHED
+};
+
+struct Cycles {
+  std::vector<CycleStart> starts;
+  std::vector<CycleEnd> ends;
+  std::vector<std::pair<Nanos, Phase>> phases;
+  std::vector<std::string> reasons;
+};
+
+// Distance from the target centre to the tip axis (the runner's error_mm, from sim/truth).
+double axis_error_mm(const nsteer::sim::SimTruth& s) {
+  const Eigen::Vector3d p = msgs::to_eigen(s.p_0_tip()), z = msgs::to_eigen(s.z_0_tip()).normalized();
+  const Eigen::Vector3d d = msgs::to_eigen(s.p_0_target()) - p;
+  return (d - d.dot(z) * z).norm() * 1e3;
+}
+
+Cycles repeated_insertions(int cycles, double surface_x) {
+  auto r = std::make_shared<Cycles>();
+  ClosedLoopConfig c;
+  c.phantom = "gelatin";
+  c.target_mm = Eigen::Vector3d(1.5, -1.0, 25.0);  // the DDS soak's target (dds_soak.hpp)
+  c.period_s = 20.0;
+  c.amplitude_mm = Eigen::Vector3d(15.0, 0.0, 7.0);  // the soak's motion (sim_gelatin.yaml)
+  c.v_tip = 2e-3;  // as the soak (sim_gelatin.yaml)
+  c.seed = 3;
+  c.stop_when_done = false;
+  c.timeout_s = 40.0 * cycles;  // 39–42 s a cycle: ALIGN 5 s, 25 mm at 2 mm/s, RETRACT at 10 mm/s, 1 s IDLE
+  c.controller_params = YAML::Node(YAML::NodeType::Map);
+  c.controller_params["v_retract_mps"] = 0.01;  // as the soak
+  c.instrument = [r, cycles, surface_x](runtime::SimExecutor& exec) {
+    runtime::Context& probe = exec.make_context({"cycles_probe", "test", "", "sim"});
+    auto command = std::make_shared<runtime::Writer<nsteer::system::Command>>(
+        probe.writer<nsteer::system::Command>("system/command", runtime::Qos::operator_command));
+    auto send = [&exec, command](nsteer::system::CommandKind k) {
+      nsteer::system::Command cmd;
+      cmd.stamp(exec.now());
+      cmd.kind(k);
+      cmd.origin("retract_test");
+      command->write(cmd);
+    };
+    auto truth = std::make_shared<std::optional<nsteer::sim::SimTruth>>();
+    auto offset = std::make_shared<Eigen::Vector3d>(Eigen::Vector3d::Zero());
+    probe.subscribe<nsteer::estimation::NeedleEstimate>(
+        "estimation/needle", runtime::Qos::state, [offset](const nsteer::estimation::NeedleEstimate& m) {
+          if (m.valid()) *offset = Eigen::Vector3d(m.tissue_offset()[0], m.tissue_offset()[1], 0.0);
+        });
+    auto model_depth = std::make_shared<double>(NAN);
+    auto in_cycle = std::make_shared<bool>(false);
+    auto start_pending = std::make_shared<bool>(false);
+    probe.subscribe<nsteer::sim::SimTruth>("sim/truth", runtime::Qos::state,
+                                           [truth](const nsteer::sim::SimTruth& s) { *truth = s; });
+    probe.subscribe<nsteer::control::ControllerStatus>(
+        "control/status", runtime::Qos::state,
+        [r, &exec, send, truth, offset, model_depth, in_cycle, start_pending, cycles,
+         surface_x](const nsteer::control::ControllerStatus& s) {
+          *model_depth = s.depth();
+          const Phase ph = s.phase();
+          const bool changed = r->phases.empty() || r->phases.back().second != ph;
+          if (changed) {
+            r->phases.emplace_back(exec.now(), ph);
+            r->reasons.push_back(s.reason());
+          }
+          if (!changed || !truth->has_value()) return;
+          const nsteer::sim::SimTruth& t = **truth;
+          if ((ph == Phase::PHASE_ARMED || ph == Phase::PHASE_ALIGN) && !*in_cycle) {
+            // The START taken (ARMED or straight to ALIGN): the model next to the truth.
+            *in_cycle = true;
+            const double ph_x = msgs::to_eigen(t.p_0_phantom()).x();
+            r->starts.push_back({exec.now(), *model_depth, t.depth(), ph_x,
+                                 msgs::to_eigen(t.X_0_nid().p()).x() - (surface_x + ph_x),
+                                 (msgs::to_eigen(t.X_0_nid()).linear() * *offset).x()});
+          }
+          if (*in_cycle && (ph == Phase::PHASE_REACHED || ph == Phase::PHASE_STOP || ph == Phase::PHASE_FAULT ||
+                            ph == Phase::PHASE_RETRACT)) {
+            *in_cycle = false;
+            r->ends.push_back({exec.now(), ph, s.reason(), ph == Phase::PHASE_REACHED ? axis_error_mm(t) : NAN});
+            if (ph == Phase::PHASE_REACHED) send(nsteer::system::CommandKind::COMMAND_RETRACT);
+            if (ph == Phase::PHASE_FAULT) send(nsteer::system::CommandKind::COMMAND_RESET);
+          }
+          if (ph == Phase::PHASE_IDLE && !r->starts.empty() && !*start_pending &&
+              static_cast<int>(r->starts.size()) < cycles) {
+            *start_pending = true;
+            exec.at(exec.now() + from_seconds(1.0), [send, start_pending] {
+              *start_pending = false;
+              send(nsteer::system::CommandKind::COMMAND_START);
+            });
+          }
+        });
+  };
+  (void)run_closed_loop(c);
+  for (std::size_t i = 0; i < r->phases.size(); ++i) {
+    std::printf("  %8.3f s %-2d %s\n", to_seconds(r->phases[i].first), static_cast<int>(r->phases[i].second),
+                r->reasons[i].c_str());
+  }
+  return *r;
+}
+
+// The soak's cycle (its target, motion, v_tip, v_retract, default align_timeout) four times:
+// every START must reach the target (REACHED, the true tip axis within 1.5 mm of the target
+// centre, the closed-loop test's bound), and at every START the model's depth must be the true
+// one. Before the fix: the model's surface 1.75 mm off along its normal at the third START,
+// and the fourth insertion stopped at |f_lat| > 1 N; the next STARTs, with the model's surface
+// 35 mm off, found the NID 12–18 mm in the tissue (the soak's failure).
+//
+// Depth bound. The model follows the tissue across the needle only (estimation/needle's
+// tissue_offset is lateral), so along the needle it keeps the tissue at rest: its depth is the
+// true depth plus the phantom's displacement along the surface normal (sim/truth p_0_phantom.x),
+// and that is what is compared. At START the tip is in air (the previous RETRACT ended 0.5 mm
+// out), so the model's tip is the NID kinematics, the same as the world's but for the world's
+// perturbed needle and the arm's tracking (together well under 0.5 mm: 0.0–0.1 mm measured
+// after the fix); the lateral tissue offset must move the model's surface only within itself.
+// 1 mm is twice that margin and 1/17 of the 16.8 mm h15 measured at a START before the fix.
+TEST(Retract, RepeatedInsertionsInBreathingTissueEachReachTheTarget) {
+  constexpr int kCycles = 4;
+  const double surface_x = sim::CellGeometry{}.surface_x;
+  const Cycles r = repeated_insertions(kCycles, surface_x);
+  for (std::size_t i = 0; i < r.starts.size(); ++i) {
+    const CycleStart& s = r.starts[i];
+    std::printf("START %zu at %.3f s: model depth %.3f mm, true %.3f mm + phantom %.3f mm = %.3f mm; NID %.3f mm "
+                "into the tissue; model's shift along the normal %.3f mm\n",
+                i + 1, to_seconds(s.t), s.model_depth * 1e3, s.true_depth * 1e3, s.phantom_normal * 1e3,
+                (s.true_depth + s.phantom_normal) * 1e3, s.nid_normal * 1e3, s.shift_normal * 1e3);
+  }
+  for (std::size_t i = 0; i < r.ends.size(); ++i)
+    std::printf("end %zu at %.3f s: phase %d (%s), error %.3f mm\n", i + 1, to_seconds(r.ends[i].t),
+                static_cast<int>(r.ends[i].phase), r.ends[i].reason.c_str(), r.ends[i].error_mm);
+  ASSERT_EQ(r.starts.size(), static_cast<std::size_t>(kCycles)) << "fewer STARTs taken than sent";
+  ASSERT_EQ(r.ends.size(), static_cast<std::size_t>(kCycles));
+  for (int i = 0; i < kCycles; ++i) {
+    const CycleStart& s = r.starts[static_cast<std::size_t>(i)];
+    EXPECT_NEAR(s.model_depth, s.true_depth + s.phantom_normal, 1e-3) << "START " << i + 1;
+    const CycleEnd& e = r.ends[static_cast<std::size_t>(i)];
+    EXPECT_EQ(e.phase, Phase::PHASE_REACHED) << "cycle " << i + 1 << " ended: " << e.reason;
+    if (e.phase == Phase::PHASE_REACHED) {
+      EXPECT_LE(e.error_mm, 1.5) << "cycle " << i + 1;
+    }
+  }
 }
 
 }  // namespace
