@@ -7,6 +7,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include <nsteer/estimation/tissue_estimator.hpp>
 #include <nsteer/msgs/eigen.hpp>
 #include <nsteer/runtime/component.hpp>
 
@@ -350,8 +351,12 @@ bool SteeringControllerNode::sync_model() {
   in.length_outside = nid_.msg->needle_length_outside();
   in.roll = nid_.msg->roll();
   if (estimate_.msg && estimate_.msg->valid() && estimate_.invalid.empty()) {
-    const Eigen::Vector3d offset_nid(estimate_.msg->tissue_offset()[0], estimate_.msg->tissue_offset()[1], 0.0);
-    (void)model_.set_tissue_translation(in.X_0_nid.rotation() * offset_nid);
+    // As the estimator maps it (estimation::tissue_shift_0): within the surface plane only. The
+    // whole R_0_nid·[x; 0] moved the surface along its normal once the NID was tilted, and
+    // method ③ then held the NID tip on a false insertion point (issue 9, the soak).
+    const Eigen::Vector2d offset(estimate_.msg->tissue_offset()[0], estimate_.msg->tissue_offset()[1]);
+    (void)model_.set_tissue_translation(
+        estimation::tissue_shift_0(in.X_0_nid.rotation(), offset, params_.tissue.surface_normal_0));
   }
   model_synced_ = model_.step(in);
   return model_synced_;

@@ -41,6 +41,11 @@ struct Mean {
 
 }  // namespace
 
+Eigen::Vector3d tissue_shift_0(const Eigen::Matrix3d& R_0_nid, const Eigen::Vector2d& x, const Eigen::Vector3d& n_0) {
+  const Eigen::Vector3d shift = R_0_nid * Eigen::Vector3d(x.x(), x.y(), 0.0);
+  return shift - shift.dot(n_0) * n_0;
+}
+
 void TissueEstimatorOptions::validate() const {
   require_positive("sigma_force", sigma_force);
   require_positive("sigma_torque", sigma_torque);
@@ -89,7 +94,7 @@ bool TissueEstimator::apply_inputs() {
 }
 
 Eigen::Vector3d TissueEstimator::tissue_translation() const {
-  return R_0_nid_filter_ * Eigen::Vector3d(filter_.x().x(), filter_.x().y(), 0.0);
+  return tissue_shift_0(R_0_nid_filter_, filter_.x(), model_.tissue().surface_normal_0);
 }
 
 Meas TissueEstimator::pack(const NeedleMeasurement& m) {
@@ -137,7 +142,7 @@ UpdateStatus TissueEstimator::update(const NeedleMeasurement& m, double dt) {
 
   bool model_ok = true;
   const auto h = [&](const Eigen::Vector2d& x, Meas& out) {
-    model_ok = model_ok && model_.set_tissue_translation(R_now * Eigen::Vector3d(x.x(), x.y(), 0.0)) &&
+    model_ok = model_ok && model_.set_tissue_translation(tissue_shift_0(R_now, x, model_.tissue().surface_normal_0)) &&
                model_.solve();
     out = predict_measurement(model_.outputs());
   };

@@ -77,11 +77,13 @@ class World {
   int target_error_samples = 0;
 
   // The needle starts `initial_length_outside` out of the NID (the surface is 20 mm away: 24 mm
-  // = 4 mm in the tissue, below 20 mm = tip in air).
-  explicit World(runtime::SimExecutor& exec, double initial_length_outside = 0.024)
+  // = 4 mm in the tissue, below 20 mm = tip in air), the NID turned `initial_tilt` rad about F0 y
+  // from the surface normal.
+  explicit World(runtime::SimExecutor& exec, double initial_length_outside = 0.024, double initial_tilt = 0.0)
       : ctx_(exec.make_context({.name = "world", .component = "test", .backend = "", .host = "sim"})),
         truth_(needle::Model(needle::NeedleParams::biopsy_23g(), test_tissue())) {
     control::ModelInputs in = truth_.inputs();
+    in.X_0_nid.linear() = Eigen::AngleAxisd(initial_tilt, Eigen::Vector3d::UnitY()) * in.X_0_nid.rotation();
     for (double l = 0.012;; l = std::min(l + 0.5e-3, initial_length_outside)) {
       in.length_outside = l;
       EXPECT_TRUE(truth_.step(in));
@@ -262,8 +264,8 @@ struct Rig {
   World world;
   runtime::Context& ctx = exec.make_context({.name = "controller", .component = "steering_controller", .backend = "", .host = "sim"});
   Node node;
-  explicit Rig(const Node::Params& p = test_params(), double initial_length_outside = 0.024)
-      : world(exec, initial_length_outside), node(ctx, p) {}
+  explicit Rig(const Node::Params& p = test_params(), double initial_length_outside = 0.024, double initial_tilt = 0.0)
+      : world(exec, initial_length_outside, initial_tilt), node(ctx, p) {}
 
   // Runs until the phase is `phase` or `timeout` s pass; true when reached.
   bool run_until_phase(Phase phase, double timeout) {
@@ -615,6 +617,22 @@ std::string config_error(const std::string& yaml) {
     return e.what();
   }
   return "no error";
+}
+
+// Issue 9 (the soak): the estimate's lateral tissue offset moves the model's tissue within its
+// surface plane only. NID tilted 15° from the surface normal, tip in air 6 mm before the
+// surface, offset 5 mm along the NID x axis: the whole R_0_nid·[x; 0] would move the surface
+// 5 mm·sin 15° = 1.29 mm along its normal, and the model's depth with it.
+TEST(SteeringController, TissueOffsetMovesTheModelSurfaceOnlyWithinItself) {
+  constexpr double kTilt = 15.0 * M_PI / 180.0;
+  Rig rig(test_params(), 0.016, kTilt);
+  rig.world.estimate_offset_x = 5e-3;
+  rig.exec.run_for(from_seconds(0.5));
+  ASSERT_EQ(rig.world.status.phase(), Phase::PHASE_IDLE) << rig.world.status.reason();
+  const double true_depth = rig.world.truth().view().depth;
+  ASSERT_LT(true_depth, -1e-3);  // in air: no rest path, the depth is geometry only
+  EXPECT_NEAR(rig.world.status.depth(), true_depth, 1e-6)
+      << "the model's surface moved " << (rig.world.status.depth() - true_depth) * 1e3 << " mm along its normal";
 }
 
 TEST(SteeringControllerParams, OutOfRangeValuesNameTheKey) {

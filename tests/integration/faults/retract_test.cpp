@@ -196,7 +196,7 @@ struct CycleStart {
   double true_depth;      // m, sim/truth depth
   double phantom_normal;  // m, sim/truth p_0_phantom along the surface normal (F0 +x)
   double nid_normal;      // m, true NID tip below the moving surface (F0 x, positive = in the tissue)
-  double shift_normal;    // m, R_0_nid·(tissue_offset, 0) along the surface normal (what the model shifted)
+  double shift_normal;    // m, R_0_nid·(tissue_offset, 0) along the surface normal (the part the fix drops)
 };
 struct CycleEnd {
   Nanos t;
@@ -312,8 +312,9 @@ Cycles repeated_insertions(int cycles, double surface_x) {
 // true depth plus the phantom's displacement along the surface normal (sim/truth p_0_phantom.x),
 // and that is what is compared. At START the tip is in air (the previous RETRACT ended 0.5 mm
 // out), so the model's tip is the NID kinematics, the same as the world's but for the world's
-// perturbed needle and the arm's tracking (together well under 0.5 mm: 0.0–0.1 mm measured
-// after the fix); the lateral tissue offset must move the model's surface only within itself.
+// perturbed needle and the arm's tracking (well under 0.5 mm: |difference| ≤ 0.001 mm at the
+// four STARTs after the fix); the lateral tissue offset must move the model's surface only
+// within itself.
 // 1 mm is twice that margin and 1/17 of the 16.8 mm h15 measured at a START before the fix.
 TEST(Retract, RepeatedInsertionsInBreathingTissueEachReachTheTarget) {
   constexpr int kCycles = 4;
@@ -322,7 +323,7 @@ TEST(Retract, RepeatedInsertionsInBreathingTissueEachReachTheTarget) {
   for (std::size_t i = 0; i < r.starts.size(); ++i) {
     const CycleStart& s = r.starts[i];
     std::printf("START %zu at %.3f s: model depth %.3f mm, true %.3f mm + phantom %.3f mm = %.3f mm; NID %.3f mm "
-                "into the tissue; model's shift along the normal %.3f mm\n",
+                "into the tissue; R_0_nid·(tissue_offset, 0) along the normal %.3f mm\n",
                 i + 1, to_seconds(s.t), s.model_depth * 1e3, s.true_depth * 1e3, s.phantom_normal * 1e3,
                 (s.true_depth + s.phantom_normal) * 1e3, s.nid_normal * 1e3, s.shift_normal * 1e3);
   }

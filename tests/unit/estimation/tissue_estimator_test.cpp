@@ -142,5 +142,67 @@ TEST(TissueEstimator, TracksMovingTissueWithinOneMillimetreRms) {
   EXPECT_LT(rms, 1e-3);
 }
 
+// tissue_shift_0 against its closed form: NID axis along the surface normal (F0 +x) turned by α
+// about F0 z, so x_nid = F0 −z, y_nid = (−sin α, cos α, 0): R·[x; y; 0] = −x·z_0 + y·y_nid,
+// whose part in the surface plane x = const is (0, y cos α, −x).
+TEST(TissueEstimator, TissueShiftStaysInTheSurfacePlane) {
+  const Eigen::Vector3d n = Eigen::Vector3d::UnitX();
+  const Eigen::Vector2d x(3e-3, -2e-3);
+  const Eigen::Matrix3d R_untilted = nid_pose(0.0).linear();  // z = F0 +x
+  EXPECT_TRUE(tissue_shift_0(R_untilted, x, n).isApprox(R_untilted * Eigen::Vector3d(x.x(), x.y(), 0.0), 1e-15));
+  for (const double alpha : {0.1, 0.26, -0.5}) {
+    const Eigen::Matrix3d R = Eigen::AngleAxisd(alpha, Eigen::Vector3d::UnitZ()) * R_untilted;
+    ASSERT_TRUE(R.col(0).isApprox(-Eigen::Vector3d::UnitZ(), 1e-12));
+    ASSERT_TRUE(R.col(1).isApprox(Eigen::Vector3d(-std::sin(alpha), std::cos(alpha), 0.0), 1e-12));
+    const Eigen::Vector3d s = tissue_shift_0(R, x, n);
+    EXPECT_NEAR(s.x(), 0.0, 1e-18) << "alpha " << alpha;
+    EXPECT_NEAR(s.y(), x.y() * std::cos(alpha), 1e-15) << "alpha " << alpha;
+    EXPECT_NEAR(s.z(), -x.x(), 1e-15) << "alpha " << alpha;
+    // The whole R·[x; 0] would move the surface by −y sin α along n (0.5 mm at 15°).
+    EXPECT_NEAR((R * Eigen::Vector3d(x.x(), x.y(), 0.0)).dot(n), -x.y() * std::sin(alpha), 1e-15);
+  }
+}
+
+// Issue 9: with the NID tilted 15° from the surface normal, a tissue shifted within its surface
+// plane (as breathing across the needle does) is found, and the estimate never moves the
+// surface along its normal. Before tissue_shift_0 the estimator's h(x) moved the surface by
+// −x sin α along n and fitted a different shift.
+TEST(TissueEstimator, TiltedNidFindsATissueShiftWithinTheSurfacePlane) {
+  const double alpha = 15.0 * std::numbers::pi / 180.0;
+  const Eigen::Matrix3d tilt = Eigen::AngleAxisd(alpha, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const auto tilted_pose = [&](double advance) {
+    Eigen::Isometry3d X = nid_pose(0.0);
+    X.linear() = tilt * X.linear();
+    X.translation() += advance * X.linear().col(2);
+    return X;
+  };
+  needle::Model truth = make_model(35e3, 0.01);
+  TissueEstimator est(make_model(35e3, 0.01));
+  const Eigen::Vector3d n = truth.tissue().surface_normal_0;
+  const Eigen::Vector3d t(0.0, 2e-3, -1e-3);  // F0, within the surface plane (n = F0 +x)
+  ASSERT_NEAR(t.dot(n), 0.0, 1e-15);
+  // The shift ramps in over 100 updates once the tip is 2 mm deep: the estimator sees the tissue
+  // move relative to the cut (a tissue already shifted when it is cut shows nothing).
+  int k0 = -1;
+  for (int k = 1; k <= 350; ++k) {  // 35 mm of NID advance: the tip ends ~30 mm deep
+    const Eigen::Isometry3d X = tilted_pose(1e-4 * k);
+    if (k0 < 0 && truth.outputs().depth > 2e-3) k0 = k;
+    ASSERT_TRUE(truth.set_base_pose(X));
+    ASSERT_TRUE(truth.set_tissue_translation(t * (k0 < 0 ? 0.0 : std::min(1.0, (k - k0) / 100.0))));
+    ASSERT_TRUE(truth.step());
+    ASSERT_TRUE(est.set_inputs(X, kLength, 0.0));
+    ASSERT_TRUE(est.update(exact_measurement(truth), 0.05).accepted) << "step " << k;
+  }
+  ASSERT_GT(k0, 0);
+  ASSERT_LT(k0, 150);
+  ASSERT_GT(truth.outputs().depth, 0.02);
+  const Eigen::Vector3d found = est.tissue_translation();
+  std::printf("tilted NID: tissue shift found (%.3f, %.3f, %.3f) mm, true (%.3f, %.3f, %.3f) mm\n", found.x() * 1e3,
+              found.y() * 1e3, found.z() * 1e3, t.x() * 1e3, t.y() * 1e3, t.z() * 1e3);
+  EXPECT_NEAR(found.dot(n), 0.0, 1e-12);
+  EXPECT_LT((found - t).norm(), 0.1e-3);
+  EXPECT_NEAR(est.model().outputs().depth, truth.outputs().depth, 0.1e-3);
+}
+
 }  // namespace
 }  // namespace nsteer::estimation

@@ -2,8 +2,10 @@
 // translation x ∈ R² (m, in the x–y plane of the current NID tip frame), random walk
 // x(k+1) = x(k) + w, measuring
 //   y = [f (3, N, base frame), m (3, N·m, base frame), p_tip (3, m, F0), z_tip (3, unit, F0)] ∈ R¹²
-// with h(x) = the needle model solved with the tissue translated by R_0_nid·[x; 0] (2n+1 = 5
-// solves per update). The tip-direction innovation is the angle-axis vector from the predicted to
+// with h(x) = the needle model solved with the tissue translated by tissue_shift_0(R_0_nid, x, n)
+// = R_0_nid·[x; 0] without its component along the surface normal n (2n+1 = 5 solves per
+// update): the tissue slides within its surface plane, so a tilted NID never moves the model's
+// surface (and the depth, and method ③'s insertion point) along n. The tip-direction innovation is the angle-axis vector from the predicted to
 // the measured direction. Between updates the model follows the NID pose, the needle length
 // outside the NID and the roll; after each update the model is solved at the new estimate and its
 // rest path grows from there (so one update = 6 solves).
@@ -45,6 +47,12 @@ struct UpdateStatus {
   std::string_view reason;  // static text, empty when accepted
 };
 
+// The tissue translation (F0) for a lateral offset x in the x–y plane of the NID tip frame
+// R_0_nid: R_0_nid·[x; 0] minus its component along the unit surface normal n_0. With the NID
+// axis along n_0 this is R_0_nid·[x; 0] itself. The estimator and the steering controller both
+// map estimation/needle's tissue_offset to their models with it.
+Eigen::Vector3d tissue_shift_0(const Eigen::Matrix3d& R_0_nid, const Eigen::Vector2d& x, const Eigen::Vector3d& n_0);
+
 class TissueEstimator {
  public:
   using Filter = Ukf<2, 12>;
@@ -66,7 +74,7 @@ class TissueEstimator {
 
   Eigen::Vector2d offset() const { return filter_.x(); }
   Eigen::Matrix2d covariance() const { return filter_.P(); }
-  // Tissue translation in F0 implied by the estimate.
+  // Tissue translation in F0 implied by the estimate (tissue_shift_0 in the filter's NID frame).
   Eigen::Vector3d tissue_translation() const;
   const needle::Model& model() const { return model_; }
   const Filter& filter() const { return filter_; }
