@@ -6,7 +6,8 @@ nsteer_add_test(faults_test
        nsteer_closed_loop nsteer::msgs nsteer::sim
   LABELS integration safety)
 
-# RETRACT to the end in virtual time: the NID stroke used up, the arm takes the tip out.
+# RETRACT to the end in virtual time: the NID stroke used up, the arm takes the tip out; and the
+# soak's START → REACHED → RETRACT → IDLE cycle four times (~160 s virtual, 5–12 s wall).
 nsteer_add_test(retract_test
   SOURCES retract_test.cpp
   DEPS "$<LINK_LIBRARY:WHOLE_ARCHIVE,nsteer_sim_world_node,nsteer_phantom_motion_node,nsteer_robot_driver_node,nsteer_nid_driver_node,nsteer_em_tracker_node,nsteer_ft_sensor_node,nsteer_us_imager_node,nsteer_target_tracker_node,nsteer_needle_estimator_node,nsteer_steering_controller_node,nsteer_insertion_runner_node>"

@@ -5,7 +5,8 @@
 // the tip out of the tissue) although the NID carriage reaches the retracted end of its stroke
 // (0) with needle still in the tissue, the true tip (sim/truth) is then out of the tissue too,
 // and a second START from there inserts again (INSERT, no STOP: before the fix a START with
-// the tip left in the tissue ended in ALIGN with |f_lat| > 1 N → STOP).
+// the tip left in the tissue ended in ALIGN with |f_lat| > 1 N → STOP). And the real-time
+// soak's cycle repeated (RepeatedInsertionsInBreathingTissueEachReachTheTarget, below).
 #include "closed_loop.hpp"
 
 #include <cmath>
