@@ -2,6 +2,7 @@
 
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 namespace nsteer::runtime {
 
@@ -41,14 +42,29 @@ class SimExecutor::SimContext final : public Context {
   std::shared_ptr<detail::WriterPort> make_writer(const detail::TopicKey& key) override;
   void make_reader(const detail::TopicKey& key, detail::ReaderFn callback) override {
     Topic& t = exec_.topic(key);
-    t.readers.push_back(std::make_shared<Reader>(Reader{this, std::move(callback), 0}));
+    t.readers.push_back(std::make_shared<Reader>(Reader{this, std::move(callback), 0, nullptr}));
   }
+  std::shared_ptr<detail::PollPort> make_poller(const detail::TopicKey& key) override;
 
  private:
   SimExecutor& exec_;
   NodeInfo info_;
   NodeState state_ = NodeState::starting;
   std::vector<std::shared_ptr<std::function<void(Nanos)>>> timers_;
+};
+
+// A polled reader: the executor delivers into the slot (same link, codec and order as a
+// subscription); take_latest empties it.
+class SimExecutor::SimPollPort final : public detail::PollPort {
+ public:
+  explicit SimPollPort(std::shared_ptr<PollSlot> slot) : slot_(std::move(slot)) {}
+  detail::Message take_latest(SampleInfo& info) override {
+    info = slot_->info;
+    return std::exchange(slot_->latest, nullptr);
+  }
+
+ private:
+  std::shared_ptr<PollSlot> slot_;
 };
 
 class SimExecutor::SimWriter final : public detail::WriterPort {
@@ -70,6 +86,13 @@ std::shared_ptr<detail::WriterPort> SimExecutor::SimContext::make_writer(const d
     throw std::logic_error("topic '" + key.topic + "': no codec for its type " + key.type.name());
   }
   return std::make_shared<SimWriter>(exec_, t);
+}
+
+std::shared_ptr<detail::PollPort> SimExecutor::SimContext::make_poller(const detail::TopicKey& key) {
+  Topic& t = exec_.topic(key);
+  auto slot = std::make_shared<PollSlot>();
+  t.readers.push_back(std::make_shared<Reader>(Reader{this, {}, 0, slot}));
+  return std::make_shared<SimPollPort>(std::move(slot));
 }
 
 SimExecutor::SimExecutor() : SimExecutor(Options{}) {}
@@ -177,7 +200,12 @@ void SimExecutor::publish(Topic& t, const detail::Message& message) {
     Topic* tp = &t;
     schedule(due, [this, tp, reader, delivered = std::move(delivered)] {
       ++tp->counters.delivered;
-      reader->fn(delivered.get(), SampleInfo{now_});
+      if (reader->slot) {
+        reader->slot->latest = delivered;  // replaces a sample not taken yet
+        reader->slot->info = SampleInfo{now_};
+      } else {
+        reader->fn(delivered.get(), SampleInfo{now_});
+      }
     });
   }
 }

@@ -1,5 +1,7 @@
 #include <nsteer/runtime/sim_executor.hpp>
 
+#include <optional>
+
 #include <gtest/gtest.h>
 
 namespace nsteer::runtime {
@@ -191,7 +193,10 @@ class TextCodec final : public Codec {
   const std::string& type_name() const override { return name_; }
   bool serialize(const void* m, std::vector<std::uint8_t>& bytes) const override {
     const auto* s = static_cast<const Sample*>(m);
-    const std::string text = std::to_string(s->stamp()) + " " + std::to_string(s->seq()) + " " + std::to_string(s->value);
+    // A negative value goes out malformed (the polled-reader test's bad input).
+    const std::string text = s->value < 0 ? std::string("garbage")
+                                          : std::to_string(s->stamp()) + " " + std::to_string(s->seq()) + " " +
+                                                std::to_string(s->value);
     bytes.assign(text.begin(), text.end());
     ++encoded;
     return true;
@@ -231,6 +236,126 @@ TEST(SimExecutor, CodecRoundTripDeliversTheDecodedMessage) {
   EXPECT_EQ(codecs.codec.encoded, 3);
   Context& ctx = sim.make_context({"probe", "test", "", ""});
   EXPECT_THROW(ctx.writer<int>("demo/int", Qos::state), std::logic_error);  // no codec for int
+}
+
+// Polls demo/sample every `period` (Context::poll): what each take returned, when.
+class PollSink : public Node {
+ public:
+  PollSink(Context& ctx, Nanos period) : ctx_(ctx) {
+    in_ = ctx.poll<Sample>("demo/sample", Qos::sensor);
+    ctx.every(period, [this] {
+      SampleInfo info;
+      auto s = in_.take_latest(&info);
+      takes.push_back({ctx_.now(), s ? std::optional<Received>(Received{info.receive_time, *s}) : std::nullopt});
+    });
+  }
+  struct Take {
+    Nanos at;
+    std::optional<Received> got;
+  };
+  std::vector<Take> takes;
+
+ private:
+  Context& ctx_;
+  Poller<Sample> in_;
+};
+
+// Checks every take of a PollSink against the closed form: deliveries at 7k + 0.5 ms (k >= 1,
+// value k - 1); a take at t returns the newest delivered before t if it was not returned yet,
+// else nothing. Returns how many takes returned a sample.
+int check_takes(const PollSink& poll, long last_k) {
+  long previous = 0;  // the k of the last sample returned
+  int returned = 0;
+  for (const auto& t : poll.takes) {
+    const long newest = (t.at - kMs / 2) / (7 * kMs);
+    if (newest == previous) {
+      EXPECT_FALSE(t.got) << "take at " << t.at << " ns returned sample " << t.got->sample.value << " again";
+      continue;
+    }
+    if (!t.got) {
+      ADD_FAILURE() << "take at " << t.at << " ns returned nothing: sample " << newest - 1 << " lost";
+      continue;
+    }
+    EXPECT_DOUBLE_EQ(t.got->sample.value, static_cast<double>(newest - 1)) << "at " << t.at;
+    EXPECT_EQ(t.got->sample.stamp(), newest * 7 * kMs);
+    EXPECT_EQ(t.got->at, newest * 7 * kMs + kMs / 2);  // receive time: its delivery, not the take
+    previous = newest;
+    ++returned;
+  }
+  EXPECT_EQ(previous, last_k) << "the last sample written was never returned";
+  return returned;
+}
+
+TEST(SimExecutor, APolledReaderReturnsTheNewestSampleOnceAndLosesNone) {
+  SimExecutor sim;
+  sim.set_link("demo/sample", {.latency = kMs / 2});  // deliveries at 7k + 0.5 ms: never at a take
+  sim.add<Source>({"src", "test", "", ""}, 7 * kMs);
+  auto& slow = sim.add<PollSink>({"slow", "test", "", ""}, 10 * kMs);  // skips some samples
+  auto& fast = sim.add<PollSink>({"fast", "test", "", ""}, 3 * kMs);   // often finds none
+  auto& sink = sim.add<Sink>({"sink", "test", "", ""});  // a subscription beside them sees every one
+  sim.run_until(200 * kMs);
+  ASSERT_EQ(sink.got.size(), 28u);
+  ASSERT_EQ(slow.takes.size(), 20u);
+  ASSERT_EQ(fast.takes.size(), 66u);
+  EXPECT_EQ(check_takes(slow, 28), 20);  // every 10 ms window holds one or two deliveries
+  EXPECT_EQ(check_takes(fast, 28), 28);  // a 3 ms window holds at most one: each returned once
+  EXPECT_EQ(sim.counters("demo/sample").delivered, 3u * 28u);
+}
+
+// Writes the values it is given, one per period.
+class ScriptedSource : public Node {
+ public:
+  ScriptedSource(Context& ctx, Nanos period, std::vector<double> values) : ctx_(ctx), values_(std::move(values)) {
+    out_ = ctx.writer<Sample>("demo/sample", Qos::sensor);
+    ctx.every(period, [this] {
+      if (next_ >= values_.size()) return;
+      Sample s;
+      s.stamp(ctx_.now());
+      s.value = values_[next_++];
+      out_.write(s);
+    });
+  }
+
+ private:
+  Context& ctx_;
+  Writer<Sample> out_;
+  std::vector<double> values_;
+  std::size_t next_ = 0;
+};
+
+TEST(SimExecutor, APolledReaderNeverReturnsAMalformedSampleAndItIsCounted) {
+  TextCodecs codecs;
+  SimExecutor sim({.codecs = &codecs});
+  // Samples at 10, 20, 30, 40 ms; takes at 15, 25, 35, 45 ms (5 ms phase from the first timer).
+  sim.add<ScriptedSource>({"src", "test", "", ""}, 10 * kMs, std::vector<double>{1.0, -1.0, 3.0, -1.0});
+  sim.run_until(5 * kMs);
+  auto& poll = sim.add<PollSink>({"poll", "test", "", ""}, 10 * kMs);
+  sim.run_until(50 * kMs);
+  ASSERT_EQ(poll.takes.size(), 4u);
+  ASSERT_TRUE(poll.takes[0].got);
+  EXPECT_DOUBLE_EQ(poll.takes[0].got->sample.value, 1001.0);  // the decoded copy
+  EXPECT_FALSE(poll.takes[1].got) << "a malformed sample, or sample 1 again";
+  ASSERT_TRUE(poll.takes[2].got);
+  EXPECT_DOUBLE_EQ(poll.takes[2].got->sample.value, 1003.0);
+  EXPECT_FALSE(poll.takes[3].got);
+  const auto c = sim.counters("demo/sample");
+  EXPECT_EQ(c.written, 4u);
+  EXPECT_EQ(c.codec_failures, 2u);  // counted as for a subscription
+  EXPECT_EQ(c.delivered, 2u);
+}
+
+TEST(SimExecutor, APolledReaderOfAnotherTypeIsADeclarationError) {
+  SimExecutor sim;
+  Context& ctx = sim.make_context({"probe", "test", "", ""});
+  ctx.writer<Sample>("demo/sample", Qos::sensor);
+  EXPECT_THROW(ctx.poll<int>("demo/sample", Qos::sensor), std::logic_error);
+  auto p = ctx.poll<Sample>("demo/sample", Qos::sensor);
+  EXPECT_TRUE(p.valid());
+  EXPECT_EQ(p.take_latest(), nullptr);
+  EXPECT_EQ(ctx.declared().back().direction, Direction::read);
+  Poller<Sample> empty;
+  EXPECT_FALSE(empty.valid());
+  EXPECT_EQ(empty.take_latest(), nullptr);
 }
 
 }  // namespace

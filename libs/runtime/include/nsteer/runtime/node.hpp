@@ -14,6 +14,13 @@
 //     }
 //   };
 //
+// A display that only needs the newest value of a fast topic polls it instead of subscribing:
+// no callback and no wake-up of the node's thread per sample; the node takes the newest sample
+// on its own timer (DEVELOPING.md, "Polled inputs"):
+//
+//   status_ = ctx.poll<Status>("control/status", Qos::sensor);
+//   ctx.every(from_seconds(0.05), [this] { if (auto s = status_.take_latest()) show(*s); });
+//
 // Messages are passed type-erased (std::type_index + shared_ptr<const void>); executors map the
 // C++ type to its wire type through a registry they are given, so libs/ never includes Fast DDS.
 #pragma once
@@ -22,6 +29,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <string_view>
 #include <type_traits>
@@ -76,6 +84,15 @@ class WriterPort {
 
 using ReaderFn = std::function<void(const void* message, const SampleInfo& info)>;
 
+class PollPort {
+ public:
+  virtual ~PollPort() = default;
+  // Takes every sample that arrived since the last call and returns the newest (nullptr when none
+  // came), its info in `info`. The older ones are dropped: each sample is returned at most once.
+  // Called from the node's callbacks only; never throws.
+  virtual Message take_latest(SampleInfo& info) = 0;
+};
+
 template <class T>
 concept HasSeq = requires(T& m) { m.seq(std::uint32_t{}); };
 
@@ -103,6 +120,30 @@ class Writer {
   explicit Writer(std::shared_ptr<detail::WriterPort> port) : port_(std::move(port)) {}
   std::shared_ptr<detail::WriterPort> port_;
   std::uint32_t next_seq_ = 0;
+};
+
+// Typed polled reader (Context::poll): the newest sample on demand. Empty until then.
+template <class T>
+class Poller {
+ public:
+  Poller() = default;
+
+  // The newest sample that arrived since the last take (nullptr: none came; samples in between
+  // are skipped). The executor rejects malformed samples as for a subscription: never returned.
+  std::shared_ptr<const T> take_latest(SampleInfo* info = nullptr) {
+    if (!port_) return nullptr;
+    SampleInfo i;
+    auto m = port_->take_latest(i);
+    if (m && info != nullptr) *info = i;
+    return std::static_pointer_cast<const T>(m);
+  }
+
+  bool valid() const { return static_cast<bool>(port_); }
+
+ private:
+  friend class Context;
+  explicit Poller(std::shared_ptr<detail::PollPort> port) : port_(std::move(port)) {}
+  std::shared_ptr<detail::PollPort> port_;
 };
 
 class Context {
@@ -144,6 +185,15 @@ class Context {
     make_reader(key, std::move(fn));
   }
 
+  // A reader without a callback: the node takes the newest sample when it wants it
+  // (Poller::take_latest), e.g. on its display timer. Declared (declared()) as a read.
+  template <class T>
+  Poller<T> poll(std::string_view topic, Qos qos) {
+    detail::TopicKey key{std::string(topic), std::type_index(typeid(T)), qos};
+    declared_.push_back({key.topic, key.type, qos, Direction::read});
+    return Poller<T>(make_poller(key));
+  }
+
   // Calls callback every `period` ns, first at now() + period.
   virtual void every(Nanos period, std::function<void()> callback) = 0;
 
@@ -164,6 +214,10 @@ class Context {
  protected:
   virtual std::shared_ptr<detail::WriterPort> make_writer(const detail::TopicKey& key) = 0;
   virtual void make_reader(const detail::TopicKey& key, detail::ReaderFn callback) = 0;
+  // Both executors implement it; the default is for a Context that has no polled readers.
+  virtual std::shared_ptr<detail::PollPort> make_poller(const detail::TopicKey& key) {
+    throw std::logic_error("topic '" + key.topic + "': this executor has no polled readers (Context::poll)");
+  }
 
  private:
   std::vector<TopicDecl> declared_;

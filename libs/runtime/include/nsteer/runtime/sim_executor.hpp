@@ -5,6 +5,7 @@
 // may get a link model (latency, jitter, drop probability); a writer's samples reach each
 // reader in the order they were written (as a reliable DDS reader sees them), jitter only
 // delays. With a CodecRegistry every message is serialized and deserialized on its way.
+// A polled reader (Context::poll) gets the same deliveries, each replacing the one not taken yet.
 #pragma once
 
 #include <cstdint>
@@ -113,10 +114,17 @@ class SimExecutor {
  private:
   class SimContext;
   class SimWriter;
+  class SimPollPort;
+  // A polled reader's newest delivered sample, not yet taken (Context::poll).
+  struct PollSlot {
+    detail::Message latest;
+    SampleInfo info;
+  };
   struct Reader {
     SimContext* ctx;
-    detail::ReaderFn fn;
+    detail::ReaderFn fn;  // empty for a polled reader
     Nanos last_delivery = 0;
+    std::shared_ptr<PollSlot> slot;  // set for a polled reader: delivery stores the sample here
   };
   struct Topic {
     std::string name;
