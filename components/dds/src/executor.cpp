@@ -147,6 +147,35 @@ class DdsExecutor::Impl {
     std::unique_ptr<Listener> listener;
   };
 
+  // A polled reader (Context::poll): a DataReader with no listener, so no notification and no
+  // wake-up of the executor thread per sample; the node's own callback takes the newest.
+  class PollPort final : public runtime::detail::PollPort {
+   public:
+    PollPort(fdds::DataReader* reader, const msgs::TypeInfo& type) : reader_(reader), type_(type) {}
+    runtime::detail::Message take_latest(runtime::SampleInfo& info) override {
+      runtime::detail::Message newest;
+      try {
+        // Bounded: the history holds at most its depth, and a take is much faster than a writer.
+        for (int i = 0; i < kTakeBatch; ++i) {
+          std::shared_ptr<void> sample = type_.make_sample();
+          fdds::SampleInfo si;
+          if (reader_->take_next_sample(sample.get(), &si) != ReturnCode_t::RETCODE_OK) break;
+          if (!si.valid_data) continue;
+          const Nanos received = si.reception_timestamp.to_ns();
+          info.receive_time = received > 0 ? received + clock_offset() : clock_now();
+          newest = std::move(sample);
+        }
+      } catch (...) {
+        // make_sample's allocation failed: what was taken so far stands.
+      }
+      return newest;
+    }
+
+   private:
+    fdds::DataReader* reader_;
+    const msgs::TypeInfo& type_;
+  };
+
   struct Timer {
     NodeContext* ctx;
     Nanos period;
@@ -237,6 +266,10 @@ class DdsExecutor::Impl {
     }
     void make_reader(const runtime::detail::TopicKey& key, runtime::detail::ReaderFn callback) override {
       impl_.create_reader(key, std::move(callback), this);
+    }
+    std::shared_ptr<runtime::detail::PollPort> make_poller(const runtime::detail::TopicKey& key) override {
+      ReaderEntry& entry = impl_.create_reader(key, {}, this);
+      return std::make_shared<PollPort>(entry.reader, *entry.type);
     }
 
    private:
@@ -400,7 +433,8 @@ class DdsExecutor::Impl {
     return writer;
   }
 
-  void create_reader(const runtime::detail::TopicKey& key, runtime::detail::ReaderFn fn, NodeContext* ctx) {
+  // Without fn: a polled reader (no listener; Context::poll).
+  ReaderEntry& create_reader(const runtime::detail::TopicKey& key, runtime::detail::ReaderFn fn, NodeContext* ctx) {
     const msgs::TypeInfo& type = type_of(key);
     std::lock_guard lock(entities_mutex_);
     fdds::Topic* topic = topic_for(key.topic, type);
@@ -423,10 +457,12 @@ class DdsExecutor::Impl {
                                     : " (DDS Security: the permissions of " + security_identity_ +
                                           " may not allow subscribing to it)"));
     }
-    entry->reader->set_listener(entry->listener.get(), fdds::StatusMask::data_available());
     ReaderEntry& ref = *entry;
+    const bool polled = !ref.fn;
+    if (!polled) ref.reader->set_listener(ref.listener.get(), fdds::StatusMask::data_available());
     readers_.push_back(std::move(entry));
-    notify(ref);  // samples that arrived (transient local) before the listener was set
+    if (!polled) notify(ref);  // samples that arrived (transient local) before the listener was set
+    return ref;
   }
 
   int matched(const std::string& topic, runtime::Direction direction) {

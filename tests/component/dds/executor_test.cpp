@@ -6,17 +6,25 @@
 #include <atomic>
 #include <filesystem>
 #include <fstream>
+#include <mutex>
+#include <set>
 #include <thread>
 
 #include <gtest/gtest.h>
 #include <unistd.h>
+#include <fastdds/dds/core/status/PublicationMatchedStatus.hpp>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
 
+#include <nsteer/dds/raw_type.hpp>
 #include <nsteer/msgs/types.hpp>
 #include <nsteer/testing/component.hpp>
 
@@ -289,6 +297,195 @@ TEST(DdsExecutor, ATopicWithTwoTypesIsRejected) {
   runtime::Context& ctx = executor.make_context(runtime::NodeInfo{"c", "test", "", ""});
   ctx.writer<sensing::TipPose>("test/x", Qos::state);
   EXPECT_THROW(ctx.writer<sensing::Wrench>("test/x", Qos::state), std::logic_error);
+}
+
+// ---- polled readers (Context::poll) ----
+
+sensing::TipPose pose(double x) {
+  sensing::TipPose m;
+  m.valid(true);
+  m.p_0_tip().x(x);
+  m.reason("a string field after the numbers");
+  return m;
+}
+
+// Takes until a sample comes (intra-process delivery may lag the write by a thread hop).
+template <class T>
+std::shared_ptr<const T> take_within(runtime::Poller<T>& p, std::chrono::milliseconds timeout) {
+  const auto until = std::chrono::steady_clock::now() + timeout;
+  do {
+    if (auto m = p.take_latest()) return m;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  } while (std::chrono::steady_clock::now() < until);
+  return nullptr;
+}
+
+TEST(DdsExecutorPoll, TakeLatestReturnsTheNewestSampleOnceAndLosesNone) {
+  dds::DdsExecutor executor(options_for(unique_domain()));
+  runtime::Context& ctx = executor.make_context(runtime::NodeInfo{"poller", "test", "", ""});
+  runtime::Context& injector = executor.make_context(runtime::NodeInfo{"injector", "test", "", ""});
+  // Class `event`: a reader history of 100, so several samples wait in it and the take must
+  // pick the newest, not the first.
+  auto poll = ctx.poll<sensing::TipPose>("test/poll", Qos::event);
+  ASSERT_TRUE(poll.valid());
+  EXPECT_EQ(ctx.declared().back().direction, runtime::Direction::read);
+  auto writer = injector.writer<sensing::TipPose>("test/poll", Qos::event);
+  EXPECT_EQ(poll.take_latest(), nullptr);  // nothing written yet
+  ASSERT_TRUE(writer.write(pose(0.0)));
+  auto first = take_within(poll, std::chrono::seconds(5));
+  ASSERT_NE(first, nullptr) << "the first sample never arrived";
+  EXPECT_EQ(first->seq(), 0u);
+  // Within one participant a reliable write reaches the reader's history before write()
+  // returns (Fast DDS intra-process delivery), so a take right after it must see every sample.
+  for (int round = 1; round <= 3; ++round) {
+    for (int i = 1; i <= 5; ++i) ASSERT_TRUE(writer.write(pose(0.001 * (5 * (round - 1) + i))));
+    const std::uint32_t last_seq = static_cast<std::uint32_t>(5 * round);
+    auto got = poll.take_latest();
+    ASSERT_NE(got, nullptr) << "round " << round << ": nothing returned (lost)";
+    EXPECT_EQ(got->seq(), last_seq) << "round " << round << ": not the newest sample";
+    EXPECT_DOUBLE_EQ(got->p_0_tip().x(), 0.005 * round);
+    EXPECT_EQ(got->reason(), "a string field after the numbers");
+    EXPECT_EQ(poll.take_latest(), nullptr) << "round " << round << ": a sample returned again";
+  }
+}
+
+// Polls on a 20 ms timer while samples come every 4 ms: no callback per sample, each take the
+// newest one, in order, the last one never lost.
+class PollingNode : public runtime::Node {
+ public:
+  struct Shared {
+    std::mutex mutex;
+    std::vector<std::uint32_t> seqs;
+    std::vector<double> xs;
+    std::set<std::thread::id> threads;
+    int empty_takes = 0;
+  };
+  PollingNode(runtime::Context& ctx, Shared& s) : s_(s) {
+    in_ = ctx.poll<sensing::TipPose>("test/polled", Qos::sensor);
+    ctx.every(runtime::from_seconds(0.02), [this] {
+      runtime::SampleInfo info;
+      auto m = in_.take_latest(&info);
+      std::lock_guard lock(s_.mutex);
+      s_.threads.insert(std::this_thread::get_id());
+      if (!m) {
+        ++s_.empty_takes;
+        return;
+      }
+      s_.seqs.push_back(m->seq());
+      s_.xs.push_back(m->p_0_tip().x());
+    });
+  }
+
+ private:
+  Shared& s_;
+  runtime::Poller<sensing::TipPose> in_;
+};
+
+TEST(DdsExecutorPoll, ANodePollsOnItsTimerOnTheRunThread) {
+  PollingNode::Shared shared;
+  dds::DdsExecutor executor(options_for(unique_domain()));
+  executor.add<PollingNode>(runtime::NodeInfo{"poller", "test", "", ""}, shared);
+  runtime::Context& injector = executor.make_context(runtime::NodeInfo{"injector", "test", "", ""});
+  auto writer = injector.writer<sensing::TipPose>("test/polled", Qos::state);
+  std::thread::id run_thread;
+  std::thread runner([&] {
+    run_thread = std::this_thread::get_id();
+    executor.run();
+  });
+  for (int i = 1; i <= 50; ++i) {
+    writer.write(pose(0.001 * i));
+    std::this_thread::sleep_for(std::chrono::milliseconds(4));
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(150));  // > 2 timer periods
+  executor.stop();
+  runner.join();
+  std::lock_guard lock(shared.mutex);
+  ASSERT_FALSE(shared.seqs.empty());
+  ASSERT_EQ(shared.threads.size(), 1u);
+  EXPECT_EQ(*shared.threads.begin(), run_thread);
+  for (std::size_t i = 1; i < shared.seqs.size(); ++i) {
+    EXPECT_GT(shared.seqs[i], shared.seqs[i - 1]) << "sample returned twice or out of order";
+  }
+  EXPECT_EQ(shared.seqs.back(), 49u) << "the last sample was lost";
+  EXPECT_DOUBLE_EQ(shared.xs.back(), 0.050);
+  EXPECT_LT(shared.seqs.size(), 50u) << "a 20 ms poll of a 4 ms topic skips samples";
+  EXPECT_GE(shared.empty_takes, 2);  // the takes after the last write found none
+}
+
+namespace fdds = eprosima::fastdds::dds;
+
+// A participant of its own (a participant holds one type support per type name) writing raw
+// bytes under TipPose's type name: how a malformed sample reaches a reader.
+struct RawWriter {
+  fdds::DomainParticipant* participant = nullptr;
+  fdds::DataWriter* writer = nullptr;
+  RawWriter(int domain, const std::string& topic) {
+    const msgs::TypeInfo* info = msgs::find_type(typeid(sensing::TipPose));
+    participant = fdds::DomainParticipantFactory::get_instance()->create_participant(domain,
+                                                                                     fdds::PARTICIPANT_QOS_DEFAULT);
+    fdds::TypeSupport type(new dds::RawType(info->name));
+    type.register_type(participant);
+    fdds::Topic* t = participant->create_topic(topic, info->name, fdds::TOPIC_QOS_DEFAULT);
+    fdds::DataWriterQos wq = fdds::DATAWRITER_QOS_DEFAULT;
+    wq.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
+    wq.history().depth = 10;
+    writer = participant->create_publisher(fdds::PUBLISHER_QOS_DEFAULT)->create_datawriter(t, wq);
+  }
+  ~RawWriter() {
+    participant->delete_contained_entities();
+    eprosima::fastdds::dds::DomainParticipantFactory::get_instance()->delete_participant(participant);
+  }
+  bool write(std::vector<std::uint8_t> bytes) {
+    dds::RawSample s{std::move(bytes)};
+    return writer->write(&s);
+  }
+  bool matched() {
+    eprosima::fastdds::dds::PublicationMatchedStatus status;
+    writer->get_publication_matched_status(status);
+    return status.current_count > 0;
+  }
+};
+
+TEST(DdsExecutorPoll, AMalformedSampleIsDroppedAsForASubscription) {
+  const int domain = unique_domain();
+  dds::DdsExecutor executor(options_for(domain));
+  runtime::Context& ctx = executor.make_context(runtime::NodeInfo{"poller", "test", "", ""});
+  auto poll = ctx.poll<sensing::TipPose>("test/raw", Qos::state);
+  std::mutex mutex;
+  std::vector<sensing::TipPose> subscribed;
+  ctx.subscribe<sensing::TipPose>("test/raw", Qos::state, [&](const sensing::TipPose& m) {
+    std::lock_guard lock(mutex);
+    subscribed.push_back(m);
+  });
+  std::thread runner([&] { executor.run(); });
+  RawWriter raw(domain, "test/raw");
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (!raw.matched() && std::chrono::steady_clock::now() < until) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  ASSERT_TRUE(raw.matched());
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));  // both readers matched
+  const msgs::TypeInfo* info = msgs::find_type(typeid(sensing::TipPose));
+  const sensing::TipPose sent = pose(0.007);
+  std::vector<std::uint8_t> good;
+  ASSERT_TRUE(info->codec->serialize(&sent, good));
+  std::vector<std::uint8_t> truncated(good.begin(), good.begin() + static_cast<std::ptrdiff_t>(good.size() / 2));
+  ASSERT_TRUE(raw.write(truncated));
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  auto bad = poll.take_latest();
+  std::size_t subscribed_bad = 0;
+  {
+    std::lock_guard lock(mutex);
+    subscribed_bad = subscribed.size();
+  }
+  ASSERT_TRUE(raw.write(good));
+  auto ok = take_within(poll, std::chrono::seconds(5));
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  executor.stop();
+  runner.join();
+  EXPECT_EQ(bad, nullptr) << "the truncated sample was returned (x = " << (bad ? bad->p_0_tip().x() : 0.0) << ")";
+  EXPECT_EQ(subscribed_bad, 0u) << "the truncated sample reached the subscription";
+  ASSERT_NE(ok, nullptr) << "the good sample after it never came";
+  EXPECT_DOUBLE_EQ(ok->p_0_tip().x(), 0.007);
+  EXPECT_EQ(subscribed.size(), 1u);
 }
 
 }  // namespace
