@@ -23,6 +23,7 @@ using runtime::from_seconds;
 using runtime::Nanos;
 
 constexpr Nanos kMs = 1'000'000;
+constexpr Nanos kSnapshot = 50 * kMs;  // 1 / state_rate_hz (20 Hz): control/status and estimation/needle are polled then
 
 runtime::SimExecutor make_sim() { return runtime::SimExecutor({.seed = 1, .codecs = &nsteer::msgs::codecs()}); }
 
@@ -143,7 +144,9 @@ TEST(ConsoleNode, StateShowsPhaseTasksAndDistanceToTarget) {
   e.p_0_tip().x(0.02);
   e.p_0_tip().y(0.05);
   rig.estimate.write(e);
-  rig.sim.run_for(10 * kMs);
+  rig.sim.run_for(kSnapshot - kMs);
+  EXPECT_TRUE(rig.state()["status"].is_null()) << "status is polled at the snapshot, not taken on arrival";
+  rig.sim.run_for(kMs);
   const json st = rig.state();
   EXPECT_EQ(st["status"]["phase"], "INSERT");
   EXPECT_EQ(st["status"]["reason"], "inserting");
@@ -156,14 +159,14 @@ TEST(ConsoleNode, StateShowsPhaseTasksAndDistanceToTarget) {
 
   t.valid(false);  // lost: no distance, not a stale guess
   rig.target.write(t);
-  rig.sim.run_for(10 * kMs);
+  rig.sim.run_for(kSnapshot);
   EXPECT_TRUE(rig.state()["estimate"]["distance_to_target"].is_null());
 
   // A status without a target (lateral_distance = -1, z_t = θ = σ = 0): its target fields are null.
   s.z_t(0.0);
   s.lateral_distance(-1.0);
   rig.status.write(s);
-  rig.sim.run_for(10 * kMs);
+  rig.sim.run_for(kSnapshot);
   const json none = rig.state();
   for (const char* f : {"z_t", "theta", "sigma", "lateral_distance"}) EXPECT_TRUE(none["status"][f].is_null()) << f;
   EXPECT_FALSE(none["status"]["depth"].is_null());
@@ -245,7 +248,10 @@ TEST(ConsoleNode, LateralForcePlotFromControllerStatusWithoutWrench) {
   rig.sim.run_for(10 * kMs);
   const auto series = rig.console->model().f_lat_series();
   ASSERT_FALSE(series.empty());
-  EXPECT_NEAR(series.front().value, 0.0075, 1e-12);
+  // control/status is polled at each snapshot (50 ms): the first bin (to 100 ms; the plot timer
+  // runs before the 100 ms snapshot) holds the sample taken at 50 ms, written at 48 ms: 10 mN,
+  // not the mean of all twelve (7.5 mN). The plot shows the status at state_rate_hz.
+  EXPECT_NEAR(series.front().value, 0.010, 1e-12);
   EXPECT_EQ(rig.state()["series"]["f_lat_source"], "control/status");
   EXPECT_TRUE(rig.state()["wrench"].is_null());
   EXPECT_THROW(load("{lateral_force_source: both}"), runtime::ConfigError);
@@ -381,7 +387,8 @@ TEST(ConsoleNode, StopLeavesWithTheNextSampleTaken) {
   ASSERT_EQ(rig.submit(R"({"command":"STOP"})").status, 202);
   rig.sim.run_for(2 * kMs);
   EXPECT_TRUE(rig.commands.empty()) << "nothing came in, the drain timer is not due";
-  rig.status.write(nsteer::control::ControllerStatus{});  // the controller's next 125 Hz status
+  nsteer::imaging::Target t;  // the tracker's next target (control/status is polled: it drains nothing)
+  rig.target.write(t);
   rig.sim.run_for(kMs);
   ASSERT_EQ(rig.commands.size(), 1u);
   EXPECT_EQ(rig.commands[0].kind(), CommandKind::COMMAND_STOP);

@@ -127,15 +127,12 @@ ConsoleNode::ConsoleNode(runtime::Context& ctx, const Params& params)
                                    model_.on_target(m, ctx_.now());
                                    drain_commands();
                                  });
-  ctx.subscribe<control::ControllerStatus>("control/status", Qos::sensor,
-                                           [this](const control::ControllerStatus& m) {
-                                             model_.on_status(m, ctx_.now());
-                                             drain_commands();
-                                           });
-  ctx.subscribe<estimation::NeedleEstimate>("estimation/needle", Qos::sensor, [this](const estimation::NeedleEstimate& m) {
-    model_.on_estimate(m, ctx_.now());
-    drain_commands();
-  });
+  // control/status (125 Hz) and estimation/needle (20 Hz) only feed the page, which shows their
+  // newest value: polled (Context::poll) when the snapshot is made, at state_rate_hz, instead of
+  // a wake-up of this thread per sample (README.md, "Measured"). imaging/target stays a
+  // subscription: every target is kept to draw it over its own frame.
+  status_in_ = ctx.poll<control::ControllerStatus>("control/status", Qos::sensor);
+  estimate_in_ = ctx.poll<estimation::NeedleEstimate>("estimation/needle", Qos::sensor);
   if (!params_.force_from_status) {
     ctx.subscribe<sensing::Wrench>("sensing/wrench", Qos::sensor,
                                    [this](const sensing::Wrench& m) {
@@ -151,12 +148,16 @@ ConsoleNode::ConsoleNode(runtime::Context& ctx, const Params& params)
   ctx.subscribe<system::Event>("system/event", Qos::event, [this](const system::Event& m) { model_.on_event(m); });
   command_out_ = ctx.writer<system::Command>("system/command", Qos::operator_command);
 
-  // Commands leave after every sample the node takes (control/status alone comes every 8 ms
-  // while the controller runs) and at least every kDrainPeriod: no timer of its own at 100 Hz,
-  // whose wake-ups were a quarter of the node thread's (README.md, "Measured").
+  // Commands leave after every sample the node takes (images, targets, heartbeats), at every
+  // snapshot and at least every kDrainPeriod: no timer of its own at 100 Hz, whose wake-ups
+  // were a quarter of the node thread's (README.md, "Measured").
   ctx.every(kDrainPeriod, [this] { drain_commands(); });
   ctx.every(kRefusalPeriod, [this] { report_refusals(); });
-  ctx.every(runtime::from_seconds(1.0 / params_.state_rate), [this] { publish_snapshot(); });
+  ctx.every(runtime::from_seconds(1.0 / params_.state_rate), [this] {
+    take_polled();
+    drain_commands();
+    publish_snapshot();
+  });
   ctx.every(runtime::from_seconds(1.0 / params_.plot_rate), [this] { model_.sample_plots(ctx_.now()); });
 
   HttpOptions http;
@@ -215,6 +216,12 @@ void ConsoleNode::drain_commands() {
       ctx_.event(Severity::error, what + " could NOT be sent on system/command");
     }
   }
+}
+
+void ConsoleNode::take_polled() {
+  runtime::SampleInfo info;
+  if (auto m = status_in_.take_latest(&info)) model_.on_status(*m, info.receive_time);
+  if (auto m = estimate_in_.take_latest(&info)) model_.on_estimate(*m, info.receive_time);
 }
 
 void ConsoleNode::report_refusals() {

@@ -5,6 +5,7 @@
 //   reads  imaging/target       nsteer::imaging::Target              ~9 Hz    QoS sensor (best effort;
 //   reads  control/status       nsteer::control::ControllerStatus    125 Hz   QoS sensor  the writers'
 //   reads  estimation/needle    nsteer::estimation::NeedleEstimate   20 Hz    QoS sensor  class: state)
+//          (these two polled, Context::poll: their newest sample taken at state_rate_hz)
 //   reads  sensing/wrench       nsteer::sensing::Wrench              500 Hz   QoS sensor
 //   reads  system/heartbeat     nsteer::system::Heartbeat            2 Hz/node QoS heartbeat
 //   reads  system/event         nsteer::system::Event                on event QoS event
@@ -13,8 +14,8 @@
 // Threads: the Context callbacks (one thread) keep a ConsoleModel and publish, at
 // state_rate_hz, an immutable Snapshot (state JSON, events, latest frame) that the HTTP threads
 // read under a mutex. The HTTP threads never call the Context: commands go through the
-// CommandGate, which this node drains after every sample it takes and at least every
-// kDrainPeriod (25 ms), writes to system/command and logs as an event with the command's origin.
+// CommandGate, which this node drains after every sample it takes, at every snapshot and at
+// least every kDrainPeriod (25 ms), writes to system/command and logs as an event with the command's origin.
 //
 // Access: binds 127.0.0.1 by default. Another address needs allow_remote: true AND a token
 // (>= 16 characters); with a token every command must carry it, the page stays readable
@@ -31,6 +32,8 @@
 #include <nsteer/runtime/node.hpp>
 #include <nsteer/runtime/params.hpp>
 
+#include "control.h"
+#include "estimation.h"
 #include "system.h"
 
 namespace nsteer::console {
@@ -73,6 +76,7 @@ class ConsoleNode : public runtime::Node {
 
  private:
   void drain_commands();
+  void take_polled();
   void report_refusals();
   void publish_snapshot();
 
@@ -83,6 +87,8 @@ class ConsoleNode : public runtime::Node {
   SharedSnapshot snapshot_;
   std::unique_ptr<HttpServer> http_;
   runtime::Writer<nsteer::system::Command> command_out_;
+  runtime::Poller<nsteer::control::ControllerStatus> status_in_;
+  runtime::Poller<nsteer::estimation::NeedleEstimate> estimate_in_;
   std::uint64_t published_event_id_ = 0;
   std::uint64_t bad_images_ = 0;
 };
