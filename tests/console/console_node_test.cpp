@@ -248,10 +248,10 @@ TEST(ConsoleNode, LateralForcePlotFromControllerStatusWithoutWrench) {
   rig.sim.run_for(10 * kMs);
   const auto series = rig.console->model().f_lat_series();
   ASSERT_FALSE(series.empty());
-  // control/status is polled at each snapshot (50 ms): the first bin (to 100 ms; the plot timer
-  // runs before the 100 ms snapshot) holds the sample taken at 50 ms, written at 48 ms: 10 mN,
-  // not the mean of all twelve (7.5 mN). The plot shows the status at state_rate_hz.
-  EXPECT_NEAR(series.front().value, 0.010, 1e-12);
+  // control/status is polled at each snapshot (50 ms), the plot point made after the poll: the
+  // first bin (to 100 ms) holds the samples taken at 50 ms (written at 48 ms: 10 mN) and 100 ms
+  // (88 ms: 5 mN). The plot shows the status as sampled at state_rate_hz.
+  EXPECT_NEAR(series.front().value, 0.0075, 1e-12);
   EXPECT_EQ(rig.state()["series"]["f_lat_source"], "control/status");
   EXPECT_TRUE(rig.state()["wrench"].is_null());
   EXPECT_THROW(load("{lateral_force_source: both}"), runtime::ConfigError);

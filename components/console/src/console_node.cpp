@@ -14,6 +14,7 @@
 
 namespace nsteer::console {
 
+using runtime::Nanos;
 using runtime::Qos;
 using runtime::Range;
 using runtime::Severity;
@@ -148,17 +149,27 @@ ConsoleNode::ConsoleNode(runtime::Context& ctx, const Params& params)
   ctx.subscribe<system::Event>("system/event", Qos::event, [this](const system::Event& m) { model_.on_event(m); });
   command_out_ = ctx.writer<system::Command>("system/command", Qos::operator_command);
 
-  // Commands leave after every sample the node takes (images, targets, heartbeats), at every
-  // snapshot and at least every kDrainPeriod: no timer of its own at 100 Hz, whose wake-ups
-  // were a quarter of the node thread's (README.md, "Measured").
-  ctx.every(kDrainPeriod, [this] { drain_commands(); });
-  ctx.every(kRefusalPeriod, [this] { report_refusals(); });
-  ctx.every(runtime::from_seconds(1.0 / params_.state_rate), [this] {
+  // One timer does the page's work at state_rate_hz: take the polled inputs, send the queued
+  // commands, add the plot points when due, publish the snapshot. Commands also leave after
+  // every sample the node takes (images, targets, heartbeats). A timer of their own (every
+  // kDrainPeriod) only when snapshots are rarer than that, and one for the plots only when
+  // their period is not a whole number of snapshot periods: every timer is a wake-up, and
+  // wake-ups are most of this node's cost (README.md, "Measured").
+  const Nanos snapshot_period = runtime::from_seconds(1.0 / params_.state_rate);
+  const Nanos plot_period = runtime::from_seconds(1.0 / params_.plot_rate);
+  plots_per_snapshot_ = plot_period % snapshot_period == 0 ? static_cast<int>(plot_period / snapshot_period) : 0;
+  ctx.every(snapshot_period, [this] {
     take_polled();
     drain_commands();
+    if (plots_per_snapshot_ > 0 && ++snapshots_since_plot_ == plots_per_snapshot_) {
+      snapshots_since_plot_ = 0;
+      model_.sample_plots(ctx_.now());
+    }
     publish_snapshot();
   });
-  ctx.every(runtime::from_seconds(1.0 / params_.plot_rate), [this] { model_.sample_plots(ctx_.now()); });
+  if (snapshot_period > kDrainPeriod) ctx.every(kDrainPeriod, [this] { drain_commands(); });
+  if (plots_per_snapshot_ == 0) ctx.every(plot_period, [this] { model_.sample_plots(ctx_.now()); });
+  ctx.every(kRefusalPeriod, [this] { report_refusals(); });
 
   HttpOptions http;
   http.bind_address = params_.bind_address;

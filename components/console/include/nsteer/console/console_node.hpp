@@ -15,7 +15,7 @@
 // state_rate_hz, an immutable Snapshot (state JSON, events, latest frame) that the HTTP threads
 // read under a mutex. The HTTP threads never call the Context: commands go through the
 // CommandGate, which this node drains after every sample it takes, at every snapshot and at
-// least every kDrainPeriod (25 ms), writes to system/command and logs as an event with the command's origin.
+// least every kDrainPeriod (50 ms), writes to system/command and logs as an event with the command's origin.
 //
 // Access: binds 127.0.0.1 by default. Another address needs allow_remote: true AND a token
 // (>= 16 characters); with a token every command must carry it, the page stays readable
@@ -40,9 +40,10 @@ namespace nsteer::console {
 
 class ConsoleNode : public runtime::Node {
  public:
-  // Queued commands are sent after every sample the node takes and at least this often: a STOP
-  // leaves within this period even when no data comes in.
-  static constexpr runtime::Nanos kDrainPeriod = 25'000'000;  // 25 ms
+  // Queued commands are sent after every sample the node takes and at least this often (at each
+  // snapshot when state_rate_hz >= 20, else by a timer of their own): a STOP leaves within this
+  // period even when no data comes in.
+  static constexpr runtime::Nanos kDrainPeriod = 50'000'000;  // 50 ms
 
   struct Params {
     std::string bind_address = "127.0.0.1";
@@ -91,6 +92,8 @@ class ConsoleNode : public runtime::Node {
   runtime::Poller<nsteer::estimation::NeedleEstimate> estimate_in_;
   std::uint64_t published_event_id_ = 0;
   std::uint64_t bad_images_ = 0;
+  int plots_per_snapshot_ = 0;  // plot points every this many snapshots; 0: by a timer of their own
+  int snapshots_since_plot_ = 0;
 };
 
 // True for 127.0.0.0/8, ::1 and "localhost".
