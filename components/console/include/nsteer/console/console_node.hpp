@@ -5,6 +5,7 @@
 //   reads  imaging/target       nsteer::imaging::Target              ~9 Hz    QoS sensor (best effort;
 //   reads  control/status       nsteer::control::ControllerStatus    125 Hz   QoS sensor  the writers'
 //   reads  estimation/needle    nsteer::estimation::NeedleEstimate   20 Hz    QoS sensor  class: state)
+//          (these two polled, Context::poll: their newest sample taken at state_rate_hz)
 //   reads  sensing/wrench       nsteer::sensing::Wrench              500 Hz   QoS sensor
 //   reads  system/heartbeat     nsteer::system::Heartbeat            2 Hz/node QoS heartbeat
 //   reads  system/event         nsteer::system::Event                on event QoS event
@@ -13,8 +14,8 @@
 // Threads: the Context callbacks (one thread) keep a ConsoleModel and publish, at
 // state_rate_hz, an immutable Snapshot (state JSON, events, latest frame) that the HTTP threads
 // read under a mutex. The HTTP threads never call the Context: commands go through the
-// CommandGate, which this node drains after every sample it takes and at least every
-// kDrainPeriod (25 ms), writes to system/command and logs as an event with the command's origin.
+// CommandGate, which this node drains after every sample it takes, at every snapshot and at
+// least every kDrainPeriod (50 ms), writes to system/command and logs as an event with the command's origin.
 //
 // Access: binds 127.0.0.1 by default. Another address needs allow_remote: true AND a token
 // (>= 16 characters); with a token every command must carry it, the page stays readable
@@ -31,15 +32,18 @@
 #include <nsteer/runtime/node.hpp>
 #include <nsteer/runtime/params.hpp>
 
+#include "control.h"
+#include "estimation.h"
 #include "system.h"
 
 namespace nsteer::console {
 
 class ConsoleNode : public runtime::Node {
  public:
-  // Queued commands are sent after every sample the node takes and at least this often: a STOP
-  // leaves within this period even when no data comes in.
-  static constexpr runtime::Nanos kDrainPeriod = 25'000'000;  // 25 ms
+  // Queued commands are sent after every sample the node takes and at least this often (at each
+  // snapshot when state_rate_hz >= 20, else by a timer of their own): a STOP leaves within this
+  // period even when no data comes in.
+  static constexpr runtime::Nanos kDrainPeriod = 50'000'000;  // 50 ms
 
   struct Params {
     std::string bind_address = "127.0.0.1";
@@ -73,6 +77,7 @@ class ConsoleNode : public runtime::Node {
 
  private:
   void drain_commands();
+  void take_polled();
   void report_refusals();
   void publish_snapshot();
 
@@ -83,8 +88,12 @@ class ConsoleNode : public runtime::Node {
   SharedSnapshot snapshot_;
   std::unique_ptr<HttpServer> http_;
   runtime::Writer<nsteer::system::Command> command_out_;
+  runtime::Poller<nsteer::control::ControllerStatus> status_in_;
+  runtime::Poller<nsteer::estimation::NeedleEstimate> estimate_in_;
   std::uint64_t published_event_id_ = 0;
   std::uint64_t bad_images_ = 0;
+  int plots_per_snapshot_ = 0;  // plot points every this many snapshots; 0: by a timer of their own
+  int snapshots_since_plot_ = 0;
 };
 
 // True for 127.0.0.0/8, ::1 and "localhost".
