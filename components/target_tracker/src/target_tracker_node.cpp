@@ -28,6 +28,10 @@ ultrasound::Polarity polarity_from(const std::string& s) {
 TargetTrackerNode::Params TargetTrackerNode::Params::load(runtime::ParamReader& r, std::string_view) {
   Params p;
   auto& t = p.tracker;
+  // The other parameters' defaults are those of the chosen settings.
+  if (r.choice("settings", "default", {"default", "liver"},
+               "tracker defaults: the general ones, or those for heterogeneous tissue (TrackerConfig::liver())") == "liver")
+    t = ultrasound::TrackerConfig::liver();
   const std::string init = r.choice("init", "detect", {"detect", "config"},
                                     "initialisation: detect the target in the first frame, or take center_px/radius_px");
   p.init_from_config = init == "config";
@@ -45,6 +49,9 @@ TargetTrackerNode::Params TargetTrackerNode::Params::load(runtime::ParamReader& 
   t.needle_margin = r.optional("needle_margin", t.needle_margin, "grey levels",
                                "needle mask: lateral mean above the target's interior by this is the needle (< 0: off)", Range{-1.0, 255.0});
   t.needle_window = r.optional("needle_window_m", t.needle_window, "m", "needle mask: lateral averaging length along the rows", Range{2.5e-4, 0.02});
+  t.center_gain = r.optional("center_gain", t.center_gain, "", "fusion: weight of the fitted centre against the template match (1: the fit alone)", Range{1e-3, 1.0});
+  t.radius_gain = r.optional("radius_gain", t.radius_gain, "", "fusion: weight of the fitted radius against the tracked one (1: the fit alone)", Range{1e-3, 1.0});
+  t.fit.tol_start = r.optional("fit_consensus_m", t.fit.tol_start, "m", "circle fit: consensus band of its robust start", Range{1e-5, 0.01});
   t.presmooth_sigma = r.optional("presmooth_sigma_m", t.presmooth_sigma, "m", "smoothing before ray sampling (0: none)", Range{0.0, 0.005});
   t.min_step = r.optional("min_step", t.min_step, "grey levels", "weakest accepted edge", Range{0.0, 255.0});
   t.detect_min_contrast = r.optional("detect_min_contrast", t.detect_min_contrast, "grey levels", "contrast a detection needs", Range{0.1, 255.0});

@@ -60,12 +60,23 @@ std::string TrackerConfig::check() const {
   if (!(step_ratio > 0.0 && step_ratio <= 1.0)) s << "step_ratio must be in (0, 1]; ";
   if (!(confidence_min >= 0.0 && confidence_min <= 1.0)) s << "confidence_min must be in [0, 1]; ";
   if (!(ncc_min >= -1.0 && ncc_min <= 1.0)) s << "ncc_min must be in [-1, 1]; ";
+  if (!(center_gain > 0.0 && center_gain <= 1.0)) s << "center_gain = " << center_gain << " must be in (0, 1]; ";
+  if (!(radius_gain > 0.0 && radius_gain <= 1.0)) s << "radius_gain = " << radius_gain << " must be in (0, 1]; ";
   if (lost_after < 1) s << "lost_after = " << lost_after << " must be >= 1; ";
   if (!(radius_min > 0.0 && radius_max > radius_min)) s << "radius range must satisfy 0 < radius_min < radius_max; ";
   if (!(fit.tol_min > 0.0 && fit.tol_max >= fit.tol_min && fit.tol_start > 0.0)) s << "fit tolerances must satisfy 0 < tol_min <= tol_max; ";
   std::string out = s.str();
   if (out.size() >= 2) out.resize(out.size() - 2);
   return out;
+}
+
+TrackerConfig TrackerConfig::liver() {
+  TrackerConfig c;
+  c.center_gain = 0.2;
+  c.radius_gain = 0.2;
+  c.edge_prior = 0.2;
+  c.fit.tol_start = 0.5e-3;
+  return c;
 }
 
 TargetTracker::TargetTracker(TrackerConfig config) : config_(std::move(config)) {
@@ -463,10 +474,18 @@ const TrackResult& TargetTracker::track(const cv::Mat& image, const ImageGeometr
   const bool good = radius_plausible && ncc_ok && covered && confidence >= config_.confidence_min;
   result_.confidence = confidence;
   result_.ncc = ncc;
+  result_.match_px = c;
+  result_.fit_center_px = fit.ok ? g.plane_to_pixel(fit.center) : c;
+  result_.fit_radius = fit.ok ? fit.radius : 0.0;
+  // Fusion with the template match (center_gain, radius_gain) only where c is a match of the last
+  // template: not on the first frame or a re-detection.
+  const bool fuse = !first && !lost_ && measured_ncc;
+  const double kc = fuse ? config_.center_gain : 1.0, kr = fuse ? config_.radius_gain : 1.0;
+  const Eigen::Vector2d fused_center = kc < 1.0 ? Eigen::Vector2d(c + kc * (result_.fit_center_px - c)) : result_.fit_center_px;
 
   if (good) {
-    center_px_ = g.plane_to_pixel(fit.center);
-    radius_ = fit.radius;
+    center_px_ = fused_center;
+    radius_ = kr < 1.0 ? r + kr * (fit.radius - r) : fit.radius;
     last_good_radius_ = radius_;
     below_ = 0;
     lost_ = false;
@@ -486,7 +505,7 @@ const TrackResult& TargetTracker::track(const cv::Mat& image, const ImageGeometr
     // rays inside the image, at least half the required confidence. Otherwise only the search
     // centre moves (to the template match, if any) and nothing is reported.
     if (radius_plausible && covered && confidence >= 0.5 * config_.confidence_min) {
-      center_px_ = g.plane_to_pixel(fit.center);
+      center_px_ = fused_center;
       measured = true;
     } else if (measured_ncc && ncc >= config_.ncc_min) {
       center_px_ = c;

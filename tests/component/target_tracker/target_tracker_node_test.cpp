@@ -250,6 +250,10 @@ TEST(TargetTrackerNode, ParamsRejectBadConfigNamingTheKey) {
   fails_with("{slice_x_m: -0.0175}", "UsImage.origin_x");  // no longer a parameter: say where it went
   fails_with("{needle_window_m: 0}", "needle_window_m");
   fails_with("{edge_prior: -0.1}", "edge_prior");
+  fails_with("{center_gain: 0}", "center_gain");
+  fails_with("{radius_gain: 1.5}", "radius_gain");
+  fails_with("{fit_consensus_m: 0}", "fit_consensus_m");
+  fails_with("{settings: gelatin}", "settings");
 }
 
 TEST(TargetTrackerNode, EdgePriorAndNeedleMaskAreParameters) {
@@ -261,6 +265,21 @@ TEST(TargetTrackerNode, EdgePriorAndNeedleMaskAreParameters) {
   EXPECT_EQ(set.edge_prior, 0.0);
   EXPECT_EQ(set.needle_margin, -1.0);
   EXPECT_EQ(set.needle_window, 0.002);
+  EXPECT_EQ(defaults.center_gain, ultrasound::TrackerConfig{}.center_gain);
+  EXPECT_EQ(defaults.radius_gain, ultrasound::TrackerConfig{}.radius_gain);
+  EXPECT_EQ(defaults.fit.tol_start, ultrasound::TrackerConfig{}.fit.tol_start);
+  const auto fused = params("{center_gain: 0.3, radius_gain: 0.5, fit_consensus_m: 0.0004}").tracker;
+  EXPECT_EQ(fused.center_gain, 0.3);
+  EXPECT_EQ(fused.radius_gain, 0.5);
+  EXPECT_EQ(fused.fit.tol_start, 0.0004);
+  // settings: liver gives TrackerConfig::liver()'s values as defaults; explicit keys still win.
+  const auto liver = params("{settings: liver}").tracker;
+  EXPECT_EQ(liver.center_gain, ultrasound::TrackerConfig::liver().center_gain);
+  EXPECT_EQ(liver.radius_gain, ultrasound::TrackerConfig::liver().radius_gain);
+  EXPECT_EQ(liver.edge_prior, ultrasound::TrackerConfig::liver().edge_prior);
+  EXPECT_EQ(liver.fit.tol_start, ultrasound::TrackerConfig::liver().fit.tol_start);
+  EXPECT_NE(liver.center_gain, defaults.center_gain);
+  EXPECT_EQ(params("{settings: liver, edge_prior: 0.3}").tracker.edge_prior, 0.3);
 }
 
 TEST(TargetTrackerNode, ReadmeListsTheDeclaredTopics) {

@@ -105,7 +105,8 @@ Trial run_trial(const TableTarget& target, const std::string& phantom, std::uint
   const Eigen::Vector2d c_px = g.probe_to_pixel(p_probe);
   runtime::ParamReader tracker_params(
       YAML::Load(yaml_map({{"init", "config"}, {"center_px", yaml_pair(c_px.x(), c_px.y())},
-                           {"radius_px", yaml_number(radius / g.spacing_u)}})),
+                           {"radius_px", yaml_number(radius / g.spacing_u)},
+                           {"settings", phantom == "liver" ? "liver" : "default"}})),
       "case1", "target_tracker");
   auto& tracker_ctx = exec.make_context({"tracker", "target_tracker", "", "sim"});
   target_tracker::TargetTrackerNode tracker(tracker_ctx, target_tracker::TargetTrackerNode::Params::load(tracker_params, ""));

@@ -18,6 +18,9 @@
 //      step's outside window must end before it, and rays it covers are left out of the support.
 //   4. CIRCLE_FITTING: robust least squares (circle_fit.hpp) in metric in-plane coordinates
 //      (anisotropic pixels are handled), giving the new c, r.
+//   4b. Fusion (not in Alg. 1; center_gain, radius_gain < 1, e.g. TrackerConfig::liver()): the new
+//      centre moves from the template match towards the fitted one by center_gain, the radius by
+//      radius_gain (1, the default: the fitted circle as it is).
 //   5. EXTRACT_PIXEL_PATCH at the new centre (sub-pixel, bilinear) → new template.
 // Confidence = (inliers / N') · min(1, median inlier step / (step_ratio · reference step)),
 // N' = N minus the rays the needle covered (at least N/2),
@@ -73,8 +76,20 @@ struct TrackerConfig {
   double radius_max = 8e-3;
   Polarity polarity = Polarity::bright;
   CircleFitOptions fit;
+  // Temporal fusion of the frame's circle with the template match (1: the circle alone, Alg. 1 as
+  // published). New centre = match + center_gain·(fitted centre − match), new radius =
+  // r + radius_gain·(fitted radius − r). The match is the last centre moved by the speckle's
+  // displacement (its error is the last centre's error), so an edge error of one frame enters the
+  // track with weight center_gain and decays over ~1/center_gain frames; a drift of the match
+  // itself is corrected at that rate.
+  double center_gain = 1.0;         // (0, 1]
+  double radius_gain = 1.0;         // (0, 1]
 
   std::string check() const;  // empty when usable
+  // The settings for heterogeneous tissue (the liver phantom): fusion 0.2 / 0.2, edge prior 0.2,
+  // consensus band of the fit 0.5 mm; the rest as the defaults. Why and what it costs in gelatin:
+  // libs/ultrasound/README.md ("Liver settings").
+  static TrackerConfig liver();
 };
 
 enum class TrackStatus {
@@ -96,6 +111,9 @@ struct TrackResult {
   double radius = 0.0;               // m, in the image plane
   double radius_px = 0.0;            // px along u (radius / spacing_u)
   Eigen::Vector3d p_probe = Eigen::Vector3d::Zero();  // m, centre in the probe frame
+  Eigen::Vector2d match_px = Eigen::Vector2d::Zero();       // this frame's template match (the rays' origin)
+  Eigen::Vector2d fit_center_px = Eigen::Vector2d::Zero();  // this frame's fitted circle, before the fusion
+  double fit_radius = 0.0;                                   // m, idem (0: no fit)
   int frames_below_threshold = 0;
   std::vector<Eigen::Vector2d> ray_end_px;  // one per ray (overlay)
   std::vector<Eigen::Vector2d> edge_px;     // one per ray; meaningful where edge_found
