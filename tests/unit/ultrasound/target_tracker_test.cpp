@@ -83,7 +83,9 @@ TEST(TargetTrackerAccuracy, GelatinCase1MeanErrorBelow0p3mm) {
 
 // The speckle is fixed to the tissue, so each realisation has its own edge bias that does not
 // average out over frames (liver seed 1: the target looks 2.5 mm in radius, 0.55 mm off, from the
-// first frame). The spec's mean is taken over four realisations; each one is bounded too.
+// first frame). The spec's mean is taken over four realisations; each one is bounded too. Liver
+// runs with TrackerConfig::liver() (seeds 1-4: 0.661 / 0.169 / 0.399 / 0.494 mm, mean 0.431;
+// default config 0.697 / 0.152 / 0.359 / 0.595, mean 0.451).
 TEST(TargetTrackerAccuracy, LiverCase1MeanErrorBelow0p6mm) {
   double sum = 0.0;
   for (std::uint64_t seed : {1u, 2u, 3u, 4u}) {
@@ -92,7 +94,7 @@ TEST(TargetTrackerAccuracy, LiverCase1MeanErrorBelow0p6mm) {
     rig.sim_cfg.seed = seed;
     const auto s = run(rig, kFrames, [&](double t) { return rig.c.scene(t); }, seed);
     EXPECT_EQ(s.invalid, 0);
-    EXPECT_LE(s.mean_error, 0.8e-3) << "seed " << seed;  // seed 1: 0.70 mm measured
+    EXPECT_LE(s.mean_error, 0.8e-3) << "seed " << seed;  // seed 1: 0.66 mm measured (liver settings)
     sum += s.mean_error;
     std::printf("liver seed %d: mean %.3f mm, max %.3f mm\n", static_cast<int>(seed), s.mean_error * 1e3, s.max_error * 1e3);
   }
