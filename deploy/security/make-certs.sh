@@ -62,7 +62,7 @@ publishes() {
     tracker)    echo "imaging/target" ;;                      # target_tracker
     estimator)  echo "estimation/*" ;;                        # needle_estimator
     runner|console|nsteer) echo "system/command" ;;           # operator tools
-    bench)      echo "bench/*" ;;                             # tests/bench/dds (bench_dds), on request only
+    bench|bench[0-9]*) echo "bench/*" ;;                      # tests/bench/dds (bench_dds, bench_secure_discovery), on request only
     *) echo "" ;;
   esac
 }

@@ -10,3 +10,9 @@ nsteer_add_bench(bench_dds SOURCES bench_dds.cpp ${CMAKE_SOURCE_DIR}/tests/distr
   DEPS nsteer::dds nsteer::msgs)
 target_compile_definitions(bench_dds PRIVATE NSTEER_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 add_dependencies(bench_dds bench_dds_echo)
+# bench_secure_discovery: discovery time and idle CPU of N participant processes, plain or with
+# DDS Security (deploy/README.md, "DDS Security"); a measuring tool run by hand.
+add_executable(bench_secure_discovery bench_secure_discovery.cpp)
+target_link_libraries(bench_secure_discovery PRIVATE nsteer::dds nsteer::msgs)
+target_compile_definitions(bench_secure_discovery PRIVATE NSTEER_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+_nsteer_common(bench_secure_discovery)
