@@ -27,7 +27,8 @@ OUT=$1
 shift
 DAYS=365
 # The processes of launch_configs/*.yaml plus the operator command line.
-COMPONENTS="world phantom robot nid em ft imager tracker estimator controller monitor recorder runner console nsteer"
+# devices, imaging, cell and operator: the four grouped processes of launch_configs/sim_gelatin_secure.yaml.
+COMPONENTS="world phantom robot nid em ft imager tracker estimator controller monitor recorder runner console devices imaging cell operator nsteer"
 while [ $# -gt 0 ]; do
   case $1 in
     --days) [ $# -ge 2 ] || usage; DAYS=$2; shift 2 ;;
@@ -62,6 +63,11 @@ publishes() {
     tracker)    echo "imaging/target" ;;                      # target_tracker
     estimator)  echo "estimation/*" ;;                        # needle_estimator
     runner|console|nsteer) echo "system/command" ;;           # operator tools
+    # The grouped processes of sim_gelatin_secure.yaml: what every node of the process publishes.
+    devices)    echo "actuation/* sensing/* sim/truth" ;;  # world, drivers, force and EM sensors
+    imaging)    echo "imaging/*" ;;                        # us_imager, target_tracker
+    cell)       echo "control/* estimation/*" ;;           # needle_estimator, steering_controller
+    operator)   echo "system/command" ;;                   # health, recorder, runner, console
     bench|bench[0-9]*) echo "bench/*" ;;                      # tests/bench/dds (bench_dds, bench_secure_discovery), on request only
     *) echo "" ;;
   esac

@@ -1,9 +1,9 @@
-// The secure simulated system: launch_configs/sim_gelatin.yaml with `security: {dir: ...}` (a
-// make-certs.sh folder made here), every process authenticated with its own identity, every
-// topic encrypted and access-controlled, started by `nsteer launch`. The same short insertion
-// as sim_launch_test (target 25 mm deep, 4 mm/s, START after 3 s) must end the launch by
-// itself with the targeting error: the permissions make-certs.sh writes let every component
-// publish what it publishes.
+// The secure simulated system: launch_configs/sim_gelatin_secure.yaml (four processes devices,
+// imaging, cell, operator, each one identity) with `security: {dir: ...}` pointing at a make-certs.sh
+// folder made here; every participant authenticated, every topic encrypted and
+// access-controlled, started by `nsteer launch`. The same short insertion as sim_launch_test
+// (target 25 mm deep, 4 mm/s, START after 3 s) must end the launch by itself with the targeting
+// error: the permissions make-certs.sh writes let every process publish what its nodes publish.
 #include <filesystem>
 #include <regex>
 
@@ -22,12 +22,11 @@ using namespace std::chrono_literals;
 namespace fs = std::filesystem;
 
 TEST(SecureSimLaunch, OneShortInsertionWithDdsSecurityEndsWithTheTargetingError) {
-  TempCerts certs("sim", "world phantom robot nid em ft imager tracker estimator controller monitor recorder runner "
-                         "console nsteer");
+  TempCerts certs("sim", "devices imaging cell operator nsteer");
   const fs::path dir = fs::temp_directory_path() / ("nsteer_secure_sim_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
-  LaunchCopy launch("launch_configs/sim_gelatin.yaml", unique_domain());
+  LaunchCopy launch("launch_configs/sim_gelatin_secure.yaml", unique_domain());
   launch.root()["security"]["dir"] = certs.dir().string();
   launch.set("sim_world", "target_mm", YAML::Load("[1.5, -1.0, 25.0]"));
   launch.set("steering_controller", "v_tip_mps", YAML::Load("0.004"));
@@ -36,12 +35,12 @@ TEST(SecureSimLaunch, OneShortInsertionWithDdsSecurityEndsWithTheTargetingError)
   launch.set("insertion_runner", "start_after_s", YAML::Load("3"));
   launch.set("recorder", "output", YAML::Node((dir / "run" / "recording.mcap").string()));
   launch.set("console", "port", YAML::Load("0"));
-  const fs::path file = dir / "sim_gelatin_secure.yaml";
+  const fs::path file = dir / "sim_gelatin_secure_test.yaml";
   launch.write(file);
 
   const auto start = std::chrono::steady_clock::now();
   ChildProcess launcher(bin_path("nsteer"), {"launch", file.string(), "--grace", "5"});
-  const auto code = launcher.wait_for_exit(150s);
+  const auto code = launcher.wait_for_exit(100s);
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const std::string out = launcher.out() + launcher.err();
   ASSERT_TRUE(code.has_value()) << "the secure launch did not end by itself\n" << out;

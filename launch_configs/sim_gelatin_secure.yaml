@@ -1,0 +1,112 @@
+# The simulated system of sim_gelatin.yaml with DDS Security, grouped the way a lab would deploy
+# it: four processes, each one participant with one identity (deploy/README.md, "DDS
+# Security"): `devices` (the simulated world, the drivers and the force and EM sensors),
+# `imaging` (ultrasound imager and target tracker), `cell` (estimation and steering control) and
+# `operator` (health, recorder, insertion runner, console). Same insertion, parameters and exit as sim_gelatin.yaml (paper Case III, Table III's
+# first target, T = 20 s); "targeting error: X.XX mm" at the end.
+#   deploy/security/make-certs.sh /tmp/nsteer-sec      (identities devices, imaging, cell, operator, nsteer)
+#   nsteer launch launch_configs/sim_gelatin_secure.yaml   (with `security: {dir: /tmp/nsteer-sec}`
+#                                                            below, or a copy of the file)
+# Why grouped: Fast DDS 2.9 authenticates every pair of participants (PKI-DH). With the 14
+# processes of sim_gelatin.yaml (15 participants with the recorder's own, 105 pairs) some
+# pairs' handshakes never complete and those nodes never hear each other; with 5 participants
+# (10 pairs) every run here completed (bench_secure_discovery, deploy/README.md). The price: an
+# identity covers every node of its process, so `devices` may publish every actuation and
+# sensing topic, `imaging` imaging/*, `cell` control/* and estimation/*: a node could write what
+# its process neighbours may. The image work has a process of its own so that it never holds
+# up the drivers' or the controller's callbacks (one executor thread per process). Only `cell` (steering_controller's process) may write control/*, only
+# `devices` actuation/*, only `operator` (and the `nsteer` command line) system/command.
+# Frames: F0 = UR3 base; needle along +F0 x, tissue surface the plane x = 0.402 m (libs/sim cell.hpp).
+domain: 0
+qos_file: deploy/qos/nsteer.xml
+qos_profile: default
+security: {dir: /etc/nsteer/security}   # process P uses <dir>/P; replace with your make-certs.sh folder
+hosts:
+  laptop: {address: 127.0.0.1}
+processes:
+  # --- the simulated world, actuation and force / EM sensing (in the lab: the drivers) ---
+  - name: devices
+    host: laptop
+    nodes:
+      - name: sim_world
+        component: sim_world
+        params: {phantom: gelatin, target_mm: [2.0, 3.8, 68.9], target_radius_mm: 3.0, seed: 1}
+      - name: phantom_motion
+        component: phantom_motion
+        backend: sim
+        params: {period_s: 20.0, magnitude_m: [0.015, 0.0, 0.007], start_delay_s: 0.0}
+      - {name: robot_driver, component: robot_driver, backend: sim}
+      - name: nid_driver
+        component: nid_driver
+        backend: sim
+        params: {needle_length_at_zero_m: 0.0015}
+      - name: em_tracker
+        component: em_tracker
+        backend: sim
+        params: {sim: {seed: 102}}
+      - name: ft_sensor
+        component: ft_sensor
+        backend: sim
+        params: {compensate: true, sim: {seed: 203}}
+  # --- imaging (in the lab: the US PC) ---
+  - name: imaging
+    host: laptop
+    nodes:
+      - name: us_imager
+        component: us_imager
+        backend: sim
+        params: {phantom: gelatin, period_s: 0.11, latency_s: 0.35, seed: 304}
+      # The operator marks the target in the first image: its pixel at rest (the probe looks down
+      # from 35 mm above it: probe (0, 0, 35 mm) -> (u, v) = (128, 108) with us_imager's default
+      # geometry), radius 3 mm = 12 px.
+      - name: target_tracker
+        component: target_tracker
+        params: {init: config, center_px: [128.0, 108.0], radius_px: 12.0}
+  # --- estimation and control (in the lab: the cell PC) ---
+  - name: cell
+    host: laptop
+    nodes:
+      - name: needle_estimator
+        component: needle_estimator
+        params:
+          wrench_sign: -1.0
+          tissue: {preset: gelatin_14_9, surface_point: [0.402, 0.0, 0.0], surface_normal: [1.0, 0.0, 0.0]}
+      - name: steering_controller
+        component: steering_controller
+        params:
+          # Inputs and commands with the margins of sim_gelatin.yaml (a shared development machine).
+          wrench_max_age_s: 0.15
+          robot_state_max_age_s: 0.15
+          nid_state_max_age_s: 0.15
+          command_validity_s: 0.06
+          method: nid_at_insertion
+          v_tip_mps: 0.002
+          lateral_force_task: true
+          wrench_sign: -1.0
+          tissue: {preset: gelatin_14_9, surface_point: [0.402, 0.0, 0.0], surface_normal: [1.0, 0.0, 0.0]}
+  # --- operator side; its exit (the runner's) ends the launch ---
+  - name: operator
+    host: laptop
+    on_exit: end_launch
+    nodes:
+      - name: health
+        component: health_monitor
+        params:
+          stale_after_s: 1.5
+          required_nodes: [sim_world, phantom_motion, robot_driver, nid_driver, em_tracker, ft_sensor,
+                           us_imager, target_tracker, needle_estimator, steering_controller]
+      - name: recorder
+        component: recorder
+        params: {output: runs/demo_secure/recording.mcap, autostart: true, exclude: ["sim/truth"]}
+      - name: insertion_runner
+        component: insertion_runner
+        params:
+          required_nodes: [sim_world, robot_driver, nid_driver, em_tracker, ft_sensor, us_imager,
+                           target_tracker, needle_estimator, steering_controller]
+          # START after 1.6 breathing periods (T = 20 s), as in sim_gelatin.yaml.
+          start_after_s: 33.0
+          timeout_s: 150.0
+          run_dir: runs/demo_secure
+      - name: console
+        component: console
+        params: {bind_address: 127.0.0.1, port: 8080, port_in_use: free_port, lateral_force_source: status}
