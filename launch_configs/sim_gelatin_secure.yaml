@@ -1,24 +1,22 @@
 # The simulated system of sim_gelatin.yaml with DDS Security, grouped the way a lab would deploy
 # it: a few processes, each one participant with one identity (deploy/README.md, "DDS
 # Security"): `devices` (drivers, force and EM sensors), `imaging` (ultrasound imager, target
-# tracker), `cell` (estimation, steering control), `operator` (health, recorder, insertion
-# runner, console) and `world` (sim_world, which the lab does not run). Same insertion,
+# tracker and sim_world, which the lab does not run), `cell` (estimation, steering control),
+# `operator` (health, recorder, insertion runner, console). Same insertion,
 # parameters and exit as sim_gelatin.yaml (paper Case III, Table III's first target, T = 20 s);
 # "targeting error: X.XX mm" at the end.
-#   deploy/security/make-certs.sh /tmp/nsteer-sec     (identities world devices imaging cell operator nsteer)
+#   deploy/security/make-certs.sh /tmp/nsteer-sec     (identities devices imaging cell operator nsteer)
 #   then set `security: {dir: /tmp/nsteer-sec}` below (or in a copy) and
 #   nsteer launch launch_configs/sim_gelatin_secure.yaml
 # Why grouped: Fast DDS 2.9 authenticates every pair of participants (PKI-DH). With the 14
 # processes of sim_gelatin.yaml (15 participants with the recorder's own, 105 pairs) some
-# pairs' handshakes never complete and those nodes never hear each other. Here: 6 participants,
-# 15 pairs (the lab's share without sim_world: 5 participants, 10 pairs). The price: an
-# identity covers every node of its process, so `devices` may publish every actuation and
-# sensing topic, `imaging` imaging/*, `cell` control/* and estimation/*: a node may write what
-# its process neighbours may. Still only `cell` (steering_controller's process) writes
+# pairs' handshakes never complete and those nodes never hear each other. Here: 5 participants,
+# 10 pairs. The price: an identity covers every node of its process, so `devices` may publish
+# every actuation and sensing topic, `imaging` imaging/* and sim/truth, `cell` control/* and
+# estimation/*: a node may write what its process neighbours may. Still only `cell` (steering_controller's process) writes
 # control/*, only `devices` actuation/*, only `operator` (and the `nsteer` command line)
-# system/command. The image work and the world simulation run in processes of their own so
-# that they never hold up the drivers' or the controller's callbacks (one executor thread per
-# process).
+# system/command. The image work and the world simulation run apart from the drivers and the
+# controller so that they never hold up their callbacks (one executor thread per process).
 # Frames: F0 = UR3 base; needle along +F0 x, tissue surface the plane x = 0.402 m (libs/sim cell.hpp).
 domain: 0
 qos_file: deploy/qos/nsteer.xml
@@ -27,14 +25,6 @@ security: {dir: /etc/nsteer/security}   # process P uses <dir>/P; replace with y
 hosts:
   laptop: {address: 127.0.0.1}
 processes:
-  # --- the simulated world (replaced by the real phantom in the lab): its own process, so that
-  #     its simulation steps never hold up the drivers' callbacks ---
-  - name: world
-    host: laptop
-    nodes:
-      - name: sim_world
-        component: sim_world
-        params: {phantom: gelatin, target_mm: [2.0, 3.8, 68.9], target_radius_mm: 3.0, seed: 1}
   # --- actuation and force / EM sensing (in the lab: the drivers) ---
   - name: devices
     host: laptop
@@ -56,10 +46,15 @@ processes:
         component: ft_sensor
         backend: sim
         params: {compensate: true, sim: {seed: 203}}
-  # --- imaging (in the lab: the US PC) ---
+  # --- imaging (in the lab: the US PC), and here the simulated world, which the lab does not
+  #     run: kept out of `devices`, whose robot_state its simulation steps held up past the
+  #     controller's 150 ms limit (one executor thread per process) ---
   - name: imaging
     host: laptop
     nodes:
+      - name: sim_world
+        component: sim_world
+        params: {phantom: gelatin, target_mm: [2.0, 3.8, 68.9], target_radius_mm: 3.0, seed: 1}
       - name: us_imager
         component: us_imager
         backend: sim

@@ -27,7 +27,7 @@ OUT=$1
 shift
 DAYS=365
 # The processes of launch_configs/*.yaml plus the operator command line.
-# devices, imaging, cell and operator: the grouped processes of launch_configs/sim_gelatin_secure.yaml (with world).
+# devices, imaging, cell and operator: the grouped processes of launch_configs/sim_gelatin_secure.yaml.
 COMPONENTS="world phantom robot nid em ft imager tracker estimator controller monitor recorder runner console devices imaging cell operator nsteer"
 while [ $# -gt 0 ]; do
   case $1 in
@@ -65,7 +65,7 @@ publishes() {
     runner|console|nsteer) echo "system/command" ;;           # operator tools
     # The grouped processes of sim_gelatin_secure.yaml: what every node of the process publishes.
     devices)    echo "actuation/* sensing/*" ;;            # drivers, force and EM sensors
-    imaging)    echo "imaging/*" ;;                        # us_imager, target_tracker
+    imaging)    echo "imaging/* sim/truth" ;;              # us_imager, target_tracker, sim_world
     cell)       echo "control/* estimation/*" ;;           # needle_estimator, steering_controller
     operator)   echo "system/command" ;;                   # health, recorder, runner, console
     bench|bench[0-9]*) echo "bench/*" ;;                      # tests/bench/dds (bench_dds, bench_secure_discovery), on request only

@@ -7,19 +7,12 @@ nsteer_add_test(security_access_test SOURCES security_access_test.cpp DEPS nstee
 nsteer_add_test(security_bad_input_test SOURCES security_bad_input_test.cpp DEPS nsteer::test_support
   LABELS security integration TIMEOUT 60)
 add_dependencies(security_bad_input_test nsteer nsteer_robot_driver nsteer_health_monitor)
-# launch_configs/sim_gelatin.yaml with `security: {dir: ...}`: the secure simulated system
-# completes one short insertion (as sim_launch_test, every process with its own identity).
-# NOT PASSING YET, so not part of the default run (make test): on the 2-core development machine
-# the 14 secure processes (91 authentication handshakes at start, every sample encrypted) drive
-# the load average to ~14 and nodes never report OK in time (deploy/README.md, "Not done yet").
-# -DNSTEER_SECURE_SIM_TEST=ON registers it, to try on the lab machines.
-option(NSTEER_SECURE_SIM_TEST "Register secure_sim_launch_test (the secure simulated insertion; not passing on 2 cores)" OFF)
-if(NSTEER_SECURE_SIM_TEST)
-  nsteer_add_test(secure_sim_launch_test SOURCES secure_sim_launch_test.cpp DEPS nsteer::test_support yaml-cpp
-    LABELS security integration TIMEOUT 180 RUN_SERIAL)
-  add_dependencies(secure_sim_launch_test nsteer)
-  foreach(c sim_world phantom_motion robot_driver nid_driver em_tracker ft_sensor us_imager target_tracker
-            needle_estimator steering_controller health_monitor recorder insertion_runner console)
-    add_dependencies(secure_sim_launch_test nsteer_${c})
-  endforeach()
-endif()
+# launch_configs/sim_gelatin_secure.yaml (the simulated system grouped into four processes, one
+# identity each) with `security: {dir: ...}`: the secure simulated system completes one short
+# insertion (as sim_launch_test). 23-26 s here. The 14-process sim_gelatin.yaml with an identity
+# per process does not work: some PKI-DH handshakes never complete (deploy/README.md, "DDS
+# Security"; bench_secure_discovery measures it).
+nsteer_add_test(secure_sim_launch_test SOURCES secure_sim_launch_test.cpp DEPS nsteer::test_support yaml-cpp
+  LABELS security integration TIMEOUT 150 RUN_SERIAL)
+# Every process of the file has several components: `nsteer launch` runs each as `nsteer run`.
+add_dependencies(secure_sim_launch_test nsteer)

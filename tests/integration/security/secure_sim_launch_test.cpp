@@ -1,5 +1,5 @@
-// The secure simulated system: launch_configs/sim_gelatin_secure.yaml (five processes world,
-// devices, imaging, cell, operator, each one identity) with `security: {dir: ...}` pointing at a make-certs.sh
+// The secure simulated system: launch_configs/sim_gelatin_secure.yaml (four processes devices,
+// imaging, cell, operator, each one identity) with `security: {dir: ...}` pointing at a make-certs.sh
 // folder made here; every participant authenticated, every topic encrypted and
 // access-controlled, started by `nsteer launch`. The same short insertion as sim_launch_test
 // (target 25 mm deep, 4 mm/s, START after 3 s) must end the launch by itself with the targeting
@@ -22,7 +22,7 @@ using namespace std::chrono_literals;
 namespace fs = std::filesystem;
 
 TEST(SecureSimLaunch, OneShortInsertionWithDdsSecurityEndsWithTheTargetingError) {
-  TempCerts certs("sim", "world devices imaging cell operator nsteer");
+  TempCerts certs("sim", "devices imaging cell operator nsteer");
   const fs::path dir = fs::temp_directory_path() / ("nsteer_secure_sim_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
