@@ -1,10 +1,11 @@
 // bench_secure_discovery: how long N participants (each a process) take to discover each other,
 // with and without DDS Security, and what they burn once discovery is over (deploy/README.md,
-// "DDS Security: what the start costs"). A measuring tool, not a test: run by hand.
+// section 6, "Few processes, one identity each"). A measuring tool, not a test: run by hand.
 //
 //   bench_secure_discovery --n N [--plain] [--profile default|udp_only] [--idle S] [--rate HZ]
 //                          [--protect dlp] [--timeout S] [--domain D] [--stagger MS] [--verbose]
-// --stagger starts the children MS apart instead of all at once.
+// --stagger starts the children MS apart instead of all at once; --verbose logs every discovery
+// and authentication event and Fast DDS's warnings to stderr.
 //
 // The parent makes a deploy/security/make-certs.sh folder with the identities bench0..bench<N-1>
 // (unless --plain), starts N copies of itself at once (--child I), and waits. Each child is one
@@ -19,8 +20,9 @@
 // governance make-certs.sh writes. The parent re-signs the governance with the folder's CA.
 //
 // Per child it prints: ready time, handshakes completed / failed, participants discovered /
-// dropped (a drop under security means the handshake is done again), CPU until ready and
-// while idle; then the totals. Times are from the moment the parent started the children.
+// dropped (a lease that ran out; under security a rediscovery means a new handshake), CPU until
+// ready and while idle, load samples received, and the participants it discovered but never
+// authenticated with; then the totals. Times are from the moment the parent started the children.
 #include <signal.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
