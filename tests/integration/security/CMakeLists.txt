@@ -9,9 +9,9 @@ nsteer_add_test(security_bad_input_test SOURCES security_bad_input_test.cpp DEPS
 add_dependencies(security_bad_input_test nsteer nsteer_robot_driver nsteer_health_monitor)
 # launch_configs/sim_gelatin_secure.yaml (the simulated system grouped into four processes, one
 # identity each) with `security: {dir: ...}`: the secure simulated system completes one short
-# insertion (as sim_launch_test). 22-26 s here (10 of 10 runs passed). The 14-process sim_gelatin.yaml with an identity
-# per process does not work: some PKI-DH handshakes never complete (deploy/README.md, "DDS
-# Security"; bench_secure_discovery measures it).
+# insertion (as sim_launch_test); 22-26 s here, 10 of 10 runs passed. The 14-process
+# sim_gelatin.yaml with an identity per process does not work: some PKI-DH handshakes never
+# complete (deploy/README.md, "DDS Security"; bench_secure_discovery measures it).
 nsteer_add_test(secure_sim_launch_test SOURCES secure_sim_launch_test.cpp DEPS nsteer::test_support yaml-cpp
   LABELS security integration TIMEOUT 150 RUN_SERIAL)
 # Every process of the file has several components: `nsteer launch` runs each as `nsteer run`.
