@@ -11,6 +11,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -33,6 +34,19 @@ using nsteer::control::Phase;
 using runtime::from_seconds;
 using runtime::Nanos;
 using runtime::to_seconds;
+
+// The operator's commands from a probe node, stamped with the executor's time.
+std::function<void(nsteer::system::CommandKind)> operator_commands(runtime::SimExecutor& exec, runtime::Context& probe) {
+  auto command = std::make_shared<runtime::Writer<nsteer::system::Command>>(
+      probe.writer<nsteer::system::Command>("system/command", runtime::Qos::operator_command));
+  return [&exec, command](nsteer::system::CommandKind k) {
+    nsteer::system::Command cmd;
+    cmd.stamp(exec.now());
+    cmd.kind(k);
+    cmd.origin("retract_test");
+    command->write(cmd);
+  };
+}
 
 struct Truth {
   Nanos t;
@@ -80,15 +94,7 @@ Trial insert_retract_restart(const Eigen::Vector3d& amplitude_mm, double retract
   c.controller_params["v_retract_mps"] = 0.01;  // as the soak
   c.instrument = [&r, retract_after_s](runtime::SimExecutor& exec) {
     runtime::Context& probe = exec.make_context({"retract_probe", "test", "", "sim"});
-    auto command = std::make_shared<runtime::Writer<nsteer::system::Command>>(
-        probe.writer<nsteer::system::Command>("system/command", runtime::Qos::operator_command));
-    auto send = [&exec, command](nsteer::system::CommandKind k) {
-      nsteer::system::Command cmd;
-      cmd.stamp(exec.now());
-      cmd.kind(k);
-      cmd.origin("retract_test");
-      command->write(cmd);
-    };
+    auto send = operator_commands(exec, probe);
     probe.subscribe<nsteer::control::ControllerStatus>(
         "control/status", runtime::Qos::state, [&r, &exec, send, retract_after_s](const nsteer::control::ControllerStatus& s) {
           r.model_depth.emplace_back(exec.now(), s.depth());
@@ -235,15 +241,7 @@ Cycles repeated_insertions(int cycles, double surface_x) {
   c.controller_params["v_retract_mps"] = 0.01;  // as the soak
   c.instrument = [r, cycles, surface_x](runtime::SimExecutor& exec) {
     runtime::Context& probe = exec.make_context({"cycles_probe", "test", "", "sim"});
-    auto command = std::make_shared<runtime::Writer<nsteer::system::Command>>(
-        probe.writer<nsteer::system::Command>("system/command", runtime::Qos::operator_command));
-    auto send = [&exec, command](nsteer::system::CommandKind k) {
-      nsteer::system::Command cmd;
-      cmd.stamp(exec.now());
-      cmd.kind(k);
-      cmd.origin("retract_test");
-      command->write(cmd);
-    };
+    auto send = operator_commands(exec, probe);
     auto truth = std::make_shared<std::optional<nsteer::sim::SimTruth>>();
     auto offset = std::make_shared<Eigen::Vector3d>(Eigen::Vector3d::Zero());
     probe.subscribe<nsteer::estimation::NeedleEstimate>(
