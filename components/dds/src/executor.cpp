@@ -84,6 +84,23 @@ Nanos clock_offset() {
 
 Nanos clock_now() { return runtime::wall_clock_now() + clock_offset(); }
 
+// Takes up to kTakeBatch samples from reader, calling on_sample(sample, receive time) for each
+// valid one (receive times on this executor's clock). Returns false when the reader ran dry
+// first, true when the batch was used up and samples may remain. The subscription's dispatch and
+// the polled reader's take both go through here.
+template <class OnSample>
+bool take_batch(fdds::DataReader& reader, const msgs::TypeInfo& type, OnSample&& on_sample) {
+  for (int i = 0; i < kTakeBatch; ++i) {
+    std::shared_ptr<void> sample = type.make_sample();
+    fdds::SampleInfo info;
+    if (reader.take_next_sample(sample.get(), &info) != ReturnCode_t::RETCODE_OK) return false;
+    if (!info.valid_data) continue;
+    const Nanos received = info.reception_timestamp.to_ns();
+    on_sample(std::move(sample), received > 0 ? received + clock_offset() : clock_now());
+  }
+  return true;
+}
+
 constexpr runtime::Qos kAllQos[] = {runtime::Qos::sensor, runtime::Qos::state, runtime::Qos::command,
                                     runtime::Qos::image,  runtime::Qos::event, runtime::Qos::heartbeat,
                                     runtime::Qos::operator_command};
@@ -156,15 +173,10 @@ class DdsExecutor::Impl {
       runtime::detail::Message newest;
       try {
         // Bounded: the history holds at most its depth, and a take is much faster than a writer.
-        for (int i = 0; i < kTakeBatch; ++i) {
-          std::shared_ptr<void> sample = type_.make_sample();
-          fdds::SampleInfo si;
-          if (reader_->take_next_sample(sample.get(), &si) != ReturnCode_t::RETCODE_OK) break;
-          if (!si.valid_data) continue;
-          const Nanos received = si.reception_timestamp.to_ns();
-          info.receive_time = received > 0 ? received + clock_offset() : clock_now();
+        take_batch(*reader_, type_, [&](std::shared_ptr<void> sample, Nanos received) {
+          info.receive_time = received;
           newest = std::move(sample);
-        }
+        });
       } catch (...) {
         // make_sample's allocation failed: what was taken so far stands.
       }
@@ -588,16 +600,11 @@ class DdsExecutor::Impl {
 
   void dispatch(ReaderEntry& entry) {
     entry.pending.store(false);
-    for (int i = 0; i < kTakeBatch; ++i) {
-      std::shared_ptr<void> sample = entry.type->make_sample();
-      fdds::SampleInfo info;
-      if (entry.reader->take_next_sample(sample.get(), &info) != ReturnCode_t::RETCODE_OK) return;
-      if (!info.valid_data) continue;
-      const Nanos received = info.reception_timestamp.to_ns();
-      const runtime::SampleInfo si{received > 0 ? received + clock_offset() : clock_now()};
+    const bool more = take_batch(*entry.reader, *entry.type, [&](std::shared_ptr<void> sample, Nanos received) {
+      const runtime::SampleInfo si{received};
       guarded(entry.ctx, "callback", [&] { entry.fn(sample.get(), si); });
-    }
-    notify(entry);  // batch used up: come back after the others had their turn
+    });
+    if (more) notify(entry);  // batch used up: come back after the others had their turn
   }
 
   void run_loop() {

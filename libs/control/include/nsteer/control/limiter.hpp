@@ -7,9 +7,10 @@
 //   3. Acceleration: the change Δ = v − v_prev is scaled by one factor β ∈ [0, 1] so that
 //      every |Δ_i| ≤ a_max,i·dt.
 // The factors are taken per group: the arm's twist with the NID insertion (inputs 0–6) is one
-// group, the needle roll the other. The roll serves the bevel (e3) and saturates often (σ swings
-// by up to π when the target passes near the axis, at 2 rad/s per rad against a 3 rad/s limit,
-// and reverses at 60 rad/s²). With one factor for all eight inputs, every such saturation scaled
+// group, the needle roll the other. The roll serves the bevel (e3) and saturates: σ swung by up
+// to 2.8 rad as the target passed near the tip axis in control_needle_control_test's closed loop,
+// e3 asks 2 rad/s per rad against a 3 rad/s limit, reversals at 60 rad/s², and Case II traces
+// showed the roll bang-bang at 3 rad/s (libs/control/README.md). With one factor for all eight inputs, every such saturation scaled
 // the arm's motion compensation (e5, ②, ③) down with it; libs/control/README.md has the
 // Case II / III numbers before and after.
 // With v_prev inside the velocity box the result is a convex combination of two points of the
