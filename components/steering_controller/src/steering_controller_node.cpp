@@ -85,7 +85,10 @@ SteeringControllerNode::Params SteeringControllerNode::Params::load(runtime::Par
   c.v_retract = r.optional("v_retract_mps", c.v_retract, "m/s", "e1 speed when retracting", Range{1e-5, 0.05});
   c.lambda_theta = r.optional("lambda_theta", c.lambda_theta, "1/s", "e2 gain", Range{1e-3, 100.0});
   c.lambda_sigma = r.optional("lambda_sigma", c.lambda_sigma, "1/s", "e3 gain", Range{1e-3, 100.0});
-  c.lambda_force = r.optional("lambda_force", c.lambda_force, "1/s", "e5 gain", Range{1e-3, 100.0});
+  c.lambda_force = r.optional("lambda_force", c.lambda_force, "1/s", "e5 gain with free_base and nid_at_insertion",
+                              Range{1e-3, 100.0});
+  c.lambda_force_remote_centre = r.optional("lambda_force_remote_centre", c.lambda_force_remote_centre, "1/s",
+                                            "e5 gain with remote_centre", Range{1e-3, 100.0});
   c.lambda_method = r.optional("lambda_method", c.lambda_method, "1/s", "gain of the method 2 / 3 task", Range{1e-3, 100.0});
   c.e2_max_depth = r.optional("e2_max_depth_m", c.e2_max_depth, "m", "e2 dropped past this insertion depth", Range{0.0, 0.3});
   c.e2_min_z_t = r.optional("e2_min_z_t_m", c.e2_min_z_t, "m", "e2 dropped while the target is less than this far ahead",

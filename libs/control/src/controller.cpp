@@ -21,6 +21,7 @@ std::string ControllerParams::invalid_reason() const {
                {"lambda_theta", lambda_theta},
                {"lambda_sigma", lambda_sigma},
                {"lambda_force", lambda_force},
+               {"lambda_force_remote_centre", lambda_force_remote_centre},
                {"lambda_method", lambda_method}};
   for (const auto& g : gains) {
     if (!positive(g.value)) {
@@ -68,7 +69,7 @@ SteeringController::SteeringController(const ControllerParams& params, const Ste
       jacobian_(prototype, params.fd),
       e2_(params.lambda_theta),
       e3_(params.lambda_sigma),
-      e5_(params.lambda_force),
+      e5_(params.method == Method::remote_centre ? params.lambda_force_remote_centre : params.lambda_force),
       rcm_(params.lambda_method),
       nid_at_insertion_(params.lambda_method) {
   if (const std::string r = params.invalid_reason(); !r.empty()) throw std::invalid_argument(r);

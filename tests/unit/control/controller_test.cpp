@@ -198,6 +198,29 @@ TEST(SteeringController, MeasuredForceDrivesCompensation) {
   EXPECT_EQ(r.v.norm(), 0.0);
 }
 
+TEST(SteeringController, RemoteCentreUsesItsOwnForceGain) {
+  // e5's rate is −λ·f with λ = lambda_force_remote_centre for ②, lambda_force for ① and ③.
+  RigidNeedleModel model = make_model();
+  Measurements m;
+  m.p_0_target = Eigen::Vector3d(0.0, 0.002, 0.08);
+  m.has_force = true;
+  m.f_nid_lat = Eigen::Vector2d(0.01, -0.02);
+  ControllerParams p;
+  p.lambda_force = 7.0;
+  p.lambda_force_remote_centre = 30.0;
+  for (const Method method : {Method::free_base, Method::remote_centre, Method::nid_at_insertion}) {
+    p.method = method;
+    SteeringController c(p, model);
+    CycleResult r;
+    c.cycle(model, m, Goal::hold, Vector8d::Zero(), 0.008, r);
+    ASSERT_TRUE(r.ok);
+    ASSERT_EQ(r.tasks[2]->name(), std::string("e5_lateral_force"));
+    const double gain = method == Method::remote_centre ? 30.0 : 7.0;
+    EXPECT_NEAR(r.rate(2), -gain * 0.01, 1e-15) << static_cast<int>(method);
+    EXPECT_NEAR(r.rate(3), gain * 0.02, 1e-15) << static_cast<int>(method);
+  }
+}
+
 TEST(SteeringController, SingularJacobianNeverExceedsLimits) {
   // Target on the tip axis makes θ's and σ's rows degenerate; σ is then undefined, θ kinked.
   RigidNeedleModel model = make_model();
@@ -226,6 +249,9 @@ TEST(ControllerParams, NamesTheBadKey) {
   EXPECT_TRUE(p.invalid_reason().empty());
   p.lambda_sigma = 0.0;
   EXPECT_NE(p.invalid_reason().find("lambda_sigma"), std::string::npos);
+  p = {};
+  p.lambda_force_remote_centre = -1.0;
+  EXPECT_NE(p.invalid_reason().find("lambda_force_remote_centre"), std::string::npos);
   p = {};
   p.fd.linear = -1.0;
   EXPECT_NE(p.invalid_reason().find("fd_step_linear"), std::string::npos);

@@ -277,18 +277,22 @@ TEST(ClosedLoop, NidAtInsertionPointFollowsTheTissue) {
 // --- Motion compensation ---
 
 // Needle 30 mm in the tissue, then the tissue moves laterally by 10 mm (sin² profile, 10 s) and
-// back; the model's tissue translation is the true one (perfect estimate). Mean |f_lat|.
-double mean_lateral_force(bool e5) {
+// back; the model's tissue translation is the true one (perfect estimate). Mean and max |f_lat|.
+struct BaseForce {
+  double mean = 0.0;  // N
+  double max = 0.0;   // N
+  double max_rcm = 0.0;  // m, largest distance of the insertion point to the NID axis
+};
+
+BaseForce lateral_force_under_motion(const ControllerParams& p) {
   NeedleSteeringModel m = make_model(0.05);
-  ControllerParams p;
-  p.lateral_force_task = e5;
-  p.lambda_force = 10.0;
   SteeringController c(p, m);
   Measurements meas;
   meas.p_0_target = m.view().X_0_tip * Eigen::Vector3d(0.0, 0.0, 0.03);
   const double dt = 0.02, T = 10.0;
   Vector8d v = Vector8d::Zero();
   CycleResult r;
+  BaseForce out;
   double sum = 0.0;
   int n = 0;
   for (double t = 0.0; t < T; t += dt) {
@@ -296,21 +300,53 @@ double mean_lateral_force(bool e5) {
     EXPECT_TRUE(m.set_tissue_translation(Eigen::Vector3d(0.01 * s * s, 0.0, 0.0)));
     c.cycle(m, meas, Goal::hold, v, dt, r);
     EXPECT_TRUE(r.ok);
-    sum += std::hypot(m.view().f_nid_base.x(), m.view().f_nid_base.y());
+    const double f = std::hypot(m.view().f_nid_base.x(), m.view().f_nid_base.y());
+    sum += f;
+    out.max = std::max(out.max, f);
+    out.max_rcm = std::max(out.max_rcm, (m.view().X_0_nid.inverse() * m.view().p_0_insertion).head<2>().norm());
     ++n;
     v = r.v;
     EXPECT_TRUE(m.step(integrate(m.inputs(), v, dt)));
   }
-  return sum / n;
+  out.mean = sum / n;
+  return out;
 }
 
 TEST(MotionCompensation, LateralForceTaskCutsMeanBaseForceTenfold) {
-  const double with = mean_lateral_force(true);
-  const double without = mean_lateral_force(false);
+  ControllerParams p;
+  p.lambda_force = 10.0;
+  const double with = lateral_force_under_motion(p).mean;
+  p.lateral_force_task = false;
+  const double without = lateral_force_under_motion(p).mean;
   std::printf("10 mm lateral tissue motion: mean |f_lat| %.3f mN with e5, %.3f mN without (ratio %.1f)\n",
               with * 1e3, without * 1e3, without / with);
   EXPECT_GT(without, 5e-3);  // the motion does load the needle
   EXPECT_LE(10.0 * with, without);
+}
+
+TEST(MotionCompensation, RemoteCentreCompensatesWithItsOwnStifferGain) {
+  // Method ② (issue 6, Case II): e5 at lambda_force_remote_centre, not at the lambda_force that
+  // ① and ③ use. The default must lower the peak force in the closed loop (not only the rate
+  // asked) to a fifth of the one without e5 (4.6× with the shared gain), and must not pull the
+  // insertion point further off the NID axis than ② alone does (the bent needle starts 0.62 mm
+  // off it; at 40/s the stack diverged near t = 8.5 s: 186 mN, 3.0 mm).
+  ControllerParams p;
+  p.method = Method::remote_centre;
+  const BaseForce now = lateral_force_under_motion(p);
+  ControllerParams shared = p;
+  shared.lambda_force_remote_centre = shared.lambda_force;  // the old behaviour: one gain for all methods
+  const BaseForce before = lateral_force_under_motion(shared);
+  p.lateral_force_task = false;
+  const BaseForce off = lateral_force_under_motion(p);
+  std::printf("method 2, 10 mm lateral tissue motion: max |f_lat| %.2f mN at lambda_force_remote_centre %.0f/s, "
+              "%.2f mN at lambda_force %.0f/s, %.1f mN without e5; insertion point <= %.3f / %.3f mm off the NID axis\n",
+              now.max * 1e3, p.lambda_force_remote_centre, before.max * 1e3, p.lambda_force, off.max * 1e3,
+              now.max_rcm * 1e3, before.max_rcm * 1e3);
+  EXPECT_GT(p.lambda_force_remote_centre, p.lambda_force);
+  EXPECT_LT(now.max, 0.8 * before.max);
+  EXPECT_LT(now.mean, 0.8 * before.mean);
+  EXPECT_GE(off.max, 5.0 * now.max);
+  EXPECT_LE(now.max_rcm, off.max_rcm + 0.05e-3);
 }
 
 }  // namespace
