@@ -14,8 +14,8 @@
 //            along the NID axis; ③ is dropped because it holds the NID tip on the insertion point,
 //            which is exactly what has to give way. Without this, a needle whose base the arm had
 //            moved forward during the insertion stayed in the tissue with RETRACT stalled.)
-// e5 is dropped when disabled (params or Measurements::compensation); its gain is lambda_force_remote_centre
-// with ②, lambda_force otherwise. ė5_d uses the measured
+// e5 is dropped when disabled (params or Measurements::compensation); its gain is
+// lambda_force_remote_centre with ②, lambda_force otherwise. ė5_d uses the measured
 // lateral force when one is given, else the model's. e3 is dropped while the target is within
 // sigma_min_distance of the tip axis: σ is undefined on the axis and its Jacobian grows as 1/r.
 // e2 is dropped while the target is less than e2_min_z_t ahead: θ = atan2(r, z_t) is singular at
@@ -51,9 +51,10 @@ struct ControllerParams {
   double lambda_theta = 1.0;      // 1/s, e2 gain
   double lambda_sigma = 2.0;      // 1/s, e3 gain
   double lambda_force = 20.0;     // 1/s, e5 gain with ① and ③ (closed-loop Case III: mean lateral force 12–22 mN at 20/s, 70–180 mN at 2/s)
-  // 1/s, e5 gain with ②. ② holds no point with the NID, so a stiffer e5 does not pull it off one;
-  // with ③ a stiffer e5 pulls the NID tip off the insertion point ③ holds. 30, not 40: at 40 the
-  // ② + e5 stack diverges under 10 mm of lateral tissue motion (libs/control/README.md, Case II).
+  // 1/s, e5 gain with ②. ② keeps only the NID axis through the insertion point, so the NID tip
+  // may follow the force; with ③ a stiffer e5 pulls the NID tip off the insertion point ③ holds.
+  // 30, not 40: at 38–40 the ② + e5 stack diverged under 10 mm of lateral tissue motion
+  // (libs/control/README.md, Case II).
   double lambda_force_remote_centre = 30.0;
   double lambda_method = 5.0;     // 1/s, gain of the ② / ③ task (③ follows the moving insertion point)
   double e2_max_depth = 0.02;     // m, e2 dropped past this insertion depth
