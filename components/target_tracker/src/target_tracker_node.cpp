@@ -52,6 +52,8 @@ TargetTrackerNode::Params TargetTrackerNode::Params::load(runtime::ParamReader& 
   t.center_gain = r.optional("center_gain", t.center_gain, "", "fusion: weight of the fitted centre against the template match (1: the fit alone)", Range{1e-3, 1.0});
   t.radius_gain = r.optional("radius_gain", t.radius_gain, "", "fusion: weight of the fitted radius against the tracked one (1: the fit alone)", Range{1e-3, 1.0});
   t.fit.tol_start = r.optional("fit_consensus_m", t.fit.tol_start, "m", "circle fit: consensus band of its robust start", Range{1e-5, 0.01});
+  t.edge_outside_darker = r.optional("edge_outside_darker", t.edge_outside_darker, "",
+                                     "an edge's inside must be brighter than all of the band beyond it (a dip before the needle's tail is no edge)");
   t.presmooth_sigma = r.optional("presmooth_sigma_m", t.presmooth_sigma, "m", "smoothing before ray sampling (0: none)", Range{0.0, 0.005});
   t.min_step = r.optional("min_step", t.min_step, "grey levels", "weakest accepted edge", Range{0.0, 255.0});
   t.detect_min_contrast = r.optional("detect_min_contrast", t.detect_min_contrast, "grey levels", "contrast a detection needs", Range{0.1, 255.0});

@@ -76,6 +76,7 @@ TrackerConfig TrackerConfig::liver() {
   c.radius_gain = 0.2;
   c.edge_prior = 0.2;
   c.fit.tol_start = 0.5e-3;
+  c.edge_outside_darker = true;
   return c;
 }
 
@@ -127,6 +128,8 @@ CircleFit TargetTracker::star(const cv::Mat& image, const ImageGeometry& g, cons
   const cv::Rect roi = cv::Rect(static_cast<int>(c_px.x()) - hu, static_cast<int>(c_px.y()) - hv, 2 * hu + 1, 2 * hv + 1) &
                        cv::Rect(0, 0, image.cols, image.rows);
   const bool mask_needle = config_.needle_margin >= 0.0 && needle_level_ > 0.0 && roi.area() > 0;
+  // Only around a tracked radius (as the prior) and for a target of known polarity.
+  const bool check_outside = config_.edge_outside_darker && use_prior && config_.polarity != Polarity::any;
   if (mask_needle) lateral_sums(image, roi, g);
   if (config_.presmooth_sigma > 0.0) {
     if (smooth_.size() != image.size()) smooth_.create(image.size(), CV_8UC1);
@@ -180,12 +183,29 @@ CircleFit TargetTracker::star(const cv::Mat& image, const ImageGeometry& g, cons
       const double s = sign * (inside - outside);
       return config_.polarity == Polarity::any ? std::abs(s) : s;
     };
+    // Outside darker (edge_outside_darker): beyond_[k] = max over k' >= k of the window mean on
+    // [k', k' + w) (signed by polarity), up to the band's end.
+    if (check_outside) {
+      const int k_last = std::min(valid, j_hi_band + w) - w;
+      beyond_.assign(static_cast<std::size_t>(k_last) + 2, -1e30);
+      for (int k = k_last; k >= 0; --k) {
+        const auto ku = static_cast<std::size_t>(k);
+        beyond_[ku] = std::max(sign * (cumsum_[ku + static_cast<std::size_t>(w)] - cumsum_[ku]) * inv_w, beyond_[ku + 1]);
+      }
+    }
     int best_j = -1;
     double best = -1e30, best_score = -1e30;
     for (int j = j_lo; j <= j_hi; ++j) {
       const double s = step_at(j);
       const double score = s * prior_weight_[static_cast<std::size_t>(j)];
-      if (score > best_score) best_score = score, best = s, best_j = j;
+      if (score <= best_score) continue;
+      if (check_outside) {
+        const auto ju = static_cast<std::size_t>(j);
+        const double inside = sign * (cumsum_[ju] - cumsum_[ju - static_cast<std::size_t>(w)]) * inv_w;
+        const std::size_t from = std::min(ju + static_cast<std::size_t>(w), beyond_.size() - 1);  // last: nothing beyond
+        if (beyond_[from] >= inside) continue;  // a dip before something brighter
+      }
+      best_score = score, best = s, best_j = j;
     }
     if (best_j < 0 || best < config_.min_step) continue;
     double offset = 0.0;

@@ -254,6 +254,7 @@ TEST(TargetTrackerNode, ParamsRejectBadConfigNamingTheKey) {
   fails_with("{radius_gain: 1.5}", "radius_gain");
   fails_with("{fit_consensus_m: 0}", "fit_consensus_m");
   fails_with("{settings: gelatin}", "settings");
+  fails_with("{edge_outside_darker: 3}", "edge_outside_darker");
 }
 
 TEST(TargetTrackerNode, EdgePriorAndNeedleMaskAreParameters) {
@@ -278,6 +279,9 @@ TEST(TargetTrackerNode, EdgePriorAndNeedleMaskAreParameters) {
   EXPECT_EQ(liver.radius_gain, ultrasound::TrackerConfig::liver().radius_gain);
   EXPECT_EQ(liver.edge_prior, ultrasound::TrackerConfig::liver().edge_prior);
   EXPECT_EQ(liver.fit.tol_start, ultrasound::TrackerConfig::liver().fit.tol_start);
+  EXPECT_EQ(liver.edge_outside_darker, ultrasound::TrackerConfig::liver().edge_outside_darker);
+  EXPECT_NE(liver.edge_outside_darker, defaults.edge_outside_darker);
+  EXPECT_FALSE(params("{settings: liver, edge_outside_darker: false}").tracker.edge_outside_darker);
   EXPECT_NE(liver.center_gain, defaults.center_gain);
   EXPECT_EQ(params("{settings: liver, edge_prior: 0.3}").tracker.edge_prior, 0.3);
 }

@@ -133,7 +133,10 @@ TEST(TargetTrackerAccuracy, NeedleEchoPassingBesideTheTarget) {
   const Case cases[] = {{false, 1, 0.5e-3, 0.2e-3, 0.1e-3},  {true, 1, 1.0e-3, 0.3e-3, 0.1e-3},
                         {true, 2, 1.0e-3, 0.25e-3, 0.1e-3},  {true, 3, 1.0e-3, 0.35e-3, 0.1e-3},
                         {true, 4, 1.0e-3, 0.45e-3, 0.15e-3}, {true, 5, 1.0e-3, 0.15e-3, 0.1e-3},
-                        {true, 6, 1.0e-3, 0.9e-3, 0.25e-3}};
+                        {true, 6, 1.0e-3, 0.9e-3, 0.25e-3},  {true, 7, 1.0e-3, 0.4e-3, 0.15e-3},
+                        {true, 8, 1.0e-3, 0.3e-3, 0.15e-3},  {true, 9, 1.0e-3, 0.4e-3, 0.15e-3},
+                        {true, 10, 1.0e-3, 0.35e-3, 0.15e-3}, {true, 11, 1.0e-3, 0.2e-3, 0.15e-3},
+                        {true, 12, 1.0e-3, 0.2e-3, 0.15e-3}};
   for (const Case& cs : cases)
   for (double gap : {1.0e-3, 1.5e-3}) {  // from the target's edge, above it (tail towards the target)
     const bool liver = cs.liver;

@@ -66,6 +66,11 @@ struct TrackerConfig {
   // by needle_margin grey levels is the needle's; the ray's edge search stops before it.
   double needle_margin = 8.0;       // grey levels (< 0: no mask)
   double needle_window = 3e-3;      // m, lateral averaging length
+  // An edge's inside must be brighter (by polarity) than every edge_window-long stretch beyond it
+  // up to the band's end; a candidate followed by something brighter is a dip inside the target,
+  // not its boundary (the needle's reverberation tail near its tip, where the lateral mean stays
+  // below the mask's level, hides the boundary so). Off by default; on in liver().
+  bool edge_outside_darker = false;
   double min_step = 4.0;            // grey levels, weakest accepted edge
   double detect_min_contrast = 25.0; // grey levels, disc-minus-annulus contrast a detection needs
   double step_ratio = 0.5;          // confidence reaches 1 at this fraction of the reference step
@@ -87,7 +92,7 @@ struct TrackerConfig {
 
   std::string check() const;  // empty when usable
   // The settings for heterogeneous tissue (the liver phantom): fusion 0.2 / 0.2, edge prior 0.2,
-  // consensus band of the fit 0.5 mm; the rest as the defaults. Why and what it costs in gelatin:
+  // consensus band of the fit 0.5 mm, edge_outside_darker; the rest as the defaults. Why and what it costs in gelatin:
   // libs/ultrasound/README.md ("Liver settings").
   static TrackerConfig liver();
 };
@@ -191,6 +196,7 @@ class TargetTracker {
   std::vector<float> profile_;
   std::vector<double> cumsum_;
   std::vector<double> prior_weight_;      // edge prior per ray sample
+  std::vector<double> beyond_;            // edge_outside_darker: brightest window from each sample on
 };
 
 }  // namespace nsteer::ultrasound
