@@ -29,7 +29,8 @@ struct Sequence {
   std::vector<cv::Mat> frames;
   std::vector<Eigen::Vector2d> truth_px;
 
-  Sequence() {
+  explicit Sequence(const TissueAppearance& tissue = TissueAppearance::gelatin()) {
+    cfg.tissue = tissue;
     X_0_probe.linear().col(0) = Eigen::Vector3d(0, 1, 0);
     X_0_probe.linear().col(1) = Eigen::Vector3d(1, 0, 0);
     X_0_probe.linear().col(2) = Eigen::Vector3d(0, 0, -1);
@@ -127,6 +128,30 @@ void BM_TrackFrame(benchmark::State& state) {
   report(state, error_sum, reported, frames);
 }
 BENCHMARK(BM_TrackFrame)->Unit(benchmark::kMicrosecond);
+
+// The liver settings (TrackerConfig::liver()) on the same scenes in liver; arg 0 turns their
+// edge_outside_darker off (the liver settings before it), arg 1 is TrackerConfig::liver().
+void BM_TrackFrameLiver(benchmark::State& state) {
+  static const Sequence s(TissueAppearance::liver());
+  TrackerConfig config = TrackerConfig::liver();
+  config.edge_outside_darker = state.range(0) != 0;
+  TargetTracker tracker{config};
+  std::size_t k = 0, reported = 0, frames = 0;
+  double error_sum = 0.0;
+  for (auto _ : state) {
+    if (k == 0) {
+      state.PauseTiming();
+      tracker.initialise({s.truth_px[0], kRadius / s.cfg.geometry.spacing_u});
+      state.ResumeTiming();
+    }
+    const TrackResult& r = tracker.track(s.frames[k], s.cfg.geometry);
+    ++frames;
+    if (r.valid) error_sum += s.error_mm(r.center_px, k), ++reported;
+    k = (k + 1) % s.frames.size();
+  }
+  report(state, error_sum, reported, frames);
+}
+BENCHMARK(BM_TrackFrameLiver)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
 // OpenCV contrib CSRT (discriminative correlation filter), initialised with the target's box.
 void BM_PeerCsrtFrame(benchmark::State& state) {
