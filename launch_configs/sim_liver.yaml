@@ -66,10 +66,12 @@ processes:
     nodes:
       # The operator marks the target in the first image: its pixel at rest (the probe looks down
       # from 35 mm above it: probe (0, 0, 35 mm) -> (u, v) = (128, 108) with us_imager's default
-      # geometry), radius 3 mm = 12 px.
+      # geometry), radius 3 mm = 12 px. The general tracker settings, as `nsteer experiment case3
+      # --phantom liver`: its liver settings (settings: liver) made Case III liver worse
+      # (libs/ultrasound README, "Case III").
       - name: target_tracker
         component: target_tracker
-        params: {init: config, center_px: [128.0, 108.0], radius_px: 12.0}
+        params: {init: config, center_px: [128.0, 108.0], radius_px: 12.0, settings: default}
   # --- estimation and control ---
   - name: estimator
     host: laptop

@@ -124,6 +124,9 @@ YAML::Node tracker_params(const ClosedLoopConfig& c) {
   centre.push_back(px.y());
   p["center_px"] = centre;
   p["radius_px"] = c.target_radius_mm * 1e-3 / g.spacing_u;
+  // The general tracker settings in liver too: TrackerConfig::liver() made Case III liver worse
+  // (seed 0: 0.43 ± 0.17 → 0.45 ± 0.32 mm; libs/ultrasound README, "Case III").
+  p["settings"] = "default";
   return p;
 }
 
