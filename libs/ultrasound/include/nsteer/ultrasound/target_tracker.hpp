@@ -16,6 +16,8 @@
 //      beyond band_min·r − w whose mean over needle_window along the row exceeds the target's
 //      interior (99th percentile at initialisation) + needle_margin is the needle's echo; the
 //      step's outside window must end before it, and rays it covers are left out of the support.
+//      edge_outside_darker (liver()): with a tracked radius, only candidates whose inside window is
+//      brighter than every window beyond them up to the band's end (no dip before a brighter echo).
 //   4. CIRCLE_FITTING: robust least squares (circle_fit.hpp) in metric in-plane coordinates
 //      (anisotropic pixels are handled), giving the new c, r.
 //   4b. Fusion (not in Alg. 1; center_gain, radius_gain < 1, e.g. TrackerConfig::liver()): the new
