@@ -16,6 +16,8 @@
 //      beyond band_min·r − w whose mean over needle_window along the row exceeds the target's
 //      interior (99th percentile at initialisation) + needle_margin is the needle's echo; the
 //      step's outside window must end before it, and rays it covers are left out of the support.
+//      edge_outside_darker (liver()): with a tracked radius, only candidates whose inside window is
+//      brighter than every window beyond them up to the band's end (no dip before a brighter echo).
 //   4. CIRCLE_FITTING: robust least squares (circle_fit.hpp) in metric in-plane coordinates
 //      (anisotropic pixels are handled), giving the new c, r.
 //   4b. Fusion (not in Alg. 1; center_gain, radius_gain < 1, e.g. TrackerConfig::liver()): the new
@@ -66,6 +68,11 @@ struct TrackerConfig {
   // by needle_margin grey levels is the needle's; the ray's edge search stops before it.
   double needle_margin = 8.0;       // grey levels (< 0: no mask)
   double needle_window = 3e-3;      // m, lateral averaging length
+  // An edge's inside must be brighter (by polarity) than every edge_window-long stretch beyond it
+  // up to the band's end; a candidate followed by something brighter is a dip inside the target,
+  // not its boundary (the needle's reverberation tail near its tip, where the lateral mean stays
+  // below the mask's level, hides the boundary so). Off by default; on in liver().
+  bool edge_outside_darker = false;
   double min_step = 4.0;            // grey levels, weakest accepted edge
   double detect_min_contrast = 25.0; // grey levels, disc-minus-annulus contrast a detection needs
   double step_ratio = 0.5;          // confidence reaches 1 at this fraction of the reference step
@@ -87,7 +94,7 @@ struct TrackerConfig {
 
   std::string check() const;  // empty when usable
   // The settings for heterogeneous tissue (the liver phantom): fusion 0.2 / 0.2, edge prior 0.2,
-  // consensus band of the fit 0.5 mm; the rest as the defaults. Why and what it costs in gelatin:
+  // consensus band of the fit 0.5 mm, edge_outside_darker; the rest as the defaults. Why and what it costs in gelatin:
   // libs/ultrasound/README.md ("Liver settings").
   static TrackerConfig liver();
 };
@@ -191,6 +198,7 @@ class TargetTracker {
   std::vector<float> profile_;
   std::vector<double> cumsum_;
   std::vector<double> prior_weight_;      // edge prior per ray sample
+  std::vector<double> beyond_;            // edge_outside_darker: brightest window from each sample on
 };
 
 }  // namespace nsteer::ultrasound
