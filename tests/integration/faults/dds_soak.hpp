@@ -7,7 +7,11 @@
 // nominal periods (k ≥ 2, rounded) is k − 1 missed cycles (the executor skips, not bursts,
 // missed expiries). Samples the probe itself lost (a seq gap) are counted apart and left out
 // of the periods. RSS of every node's process (pid from its heartbeat) from /proc at the first
-// INSERT and at the end. Retraction at 10 mm/s (v_retract_mps; the limiter's 5 mm/s caps it)
+// INSERT and at the end (VmRSS, and its anonymous / file-backed / shared-memory parts), and
+// every rss_every_s between. A monitor thread (machine_pause.hpp) records the pauses of the
+// soak's own process; the controller's periods over outlier_ms are listed with their cause
+// ("machine pause" when the monitor was stalled over the same interval, "node" when it was
+// not). Retraction at 10 mm/s (v_retract_mps; the limiter's 5 mm/s caps it)
 // to keep the cycle short. Used by the tool nsteer_dds_soak and the short ctest dds_soak_test.
 #pragma once
 
@@ -27,6 +31,7 @@
 #include <nsteer/msgs/names.hpp>
 
 #include "dds_fault_group.hpp"
+#include "machine_pause.hpp"
 
 namespace nsteer::testing {
 
@@ -38,6 +43,9 @@ struct DdsSoakOptions {
   double stall_s = 3.0;          // RETRACT with the NID at its stroke end this long: a stall
   int max_retract_resumes = 5;   // RETRACT again after the ladder stopped a retraction
   double nominal_rate_hz = 125;  // steering_controller rate_hz in sim_gelatin.yaml (its default)
+  double outlier_ms = 100.0;     // a controller period longer: listed with its cause; also the
+                                 // monitor's threshold for a pause
+  double rss_every_s = 60.0;     // RSS of every process sampled this often
 };
 
 struct Quantiles {
@@ -55,15 +63,24 @@ inline Quantiles quantiles(std::vector<double> v) {
   return q;
 }
 
-// VmRSS of a process in kB (-1 when it is gone).
-inline long rss_kb(int pid) {
+// Resident memory of a process in kB (each -1 when the process is gone): VmRSS and its parts,
+// anonymous (heap, stacks), file-backed (mapped code and data) and shared memory.
+struct Rss {
+  long total = -1, anon = -1, file = -1, shmem = -1;
+};
+inline Rss rss_of(int pid) {
   std::ifstream status("/proc/" + std::to_string(pid) + "/status");
   std::string line;
+  Rss r;
   while (std::getline(status, line)) {
-    if (line.rfind("VmRSS:", 0) == 0) return std::stol(line.substr(6));
+    if (line.rfind("VmRSS:", 0) == 0) r.total = std::stol(line.substr(6));
+    else if (line.rfind("RssAnon:", 0) == 0) r.anon = std::stol(line.substr(8));
+    else if (line.rfind("RssFile:", 0) == 0) r.file = std::stol(line.substr(8));
+    else if (line.rfind("RssShmem:", 0) == 0) r.shmem = std::stol(line.substr(9));
   }
-  return -1;
+  return r;
 }
+inline long rss_kb(int pid) { return rss_of(pid).total; }
 
 inline std::string load_average() {
   std::ifstream f("/proc/loadavg");
@@ -79,7 +96,8 @@ class DdsSoak {
   using Phase = nsteer::control::Phase;
   using Status = nsteer::control::ControllerStatus;
 
-  explicit DdsSoak(DdsSoakOptions options) : options_(options), group_({}, "soak") {
+  explicit DdsSoak(DdsSoakOptions options)
+      : options_(options), group_({}, "soak"), monitor_(options.outlier_ms, /*sleep_ms=*/2.0) {
     group_.set("sim_world", "target_mm", YAML::Load("[1.5, -1.0, 25.0]"));
     group_.set("steering_controller", "v_retract_mps", YAML::Load("0.01"));
   }
@@ -88,6 +106,7 @@ class DdsSoak {
   // never started or stopped answering.
   std::string run() {
     using namespace std::chrono_literals;
+    monitor_.start();
     if (!group_.start()) {
       why_ = "the system never reached INSERT";
       return {};
@@ -95,12 +114,15 @@ class DdsSoak {
     const auto t0 = std::chrono::steady_clock::now();
     const auto end = t0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                               std::chrono::duration<double>(options_.seconds));
+    t0_realtime_ = wall_ns();
     load_start_ = load_average();
     pids_ = group_.pids();
-    for (const auto& [node, pid] : pids_) rss_start_[node] = rss_kb(pid);
+    for (const auto& [node, pid] : pids_) rss_start_[node] = rss_of(pid);
+    last_rss_sample_ = t0;
     harvest();  // the start-up's samples: only the last one is kept, as the first period's start
     periods_ms_.clear();
     cycle_ms_.clear();
+    outliers_.clear();
     cycles_ = missed_ = probe_lost_ = 0;
     while (true) {
       // Inserting: until REACHED, a stop of the ladder, or insert_s.
@@ -163,7 +185,12 @@ class DdsSoak {
     }
     harvest();
     wall_s_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    for (const auto& [node, pid] : pids_) rss_end_[node] = rss_kb(pid);
+    for (const auto& [node, pid] : pids_) rss_end_[node] = rss_of(pid);
+    steal_ms_ = monitor_.steal_ms();
+    pressure_ms_ = monitor_.cpu_pressure_ms();
+    monitor_.stop();
+    pauses_ = monitor_.pauses();
+    attribute(outliers_, pauses_, 1e3 / options_.nominal_rate_hz);
     return report();
   }
   const std::string& why() const { return why_; }
@@ -193,6 +220,7 @@ class DdsSoak {
           periods_ms_.push_back(dt / 1e6);
           const long k = std::lround(dt / nominal_ns);
           if (k >= 2) missed_ += k - 1;
+          if (dt > options_.outlier_ms * 1e6) outliers_.push_back({last_stamp_, s.stamp(), std::max(0L, k - 1), {}, 0.0});
           ++cycles_;
         } else if (dseq > 1) {
           probe_lost_ += dseq - 1;
@@ -204,6 +232,11 @@ class DdsSoak {
       last_stamp_ = s.stamp();
       last_phase_ = s.phase();
       last_reason_ = s.reason();
+    }
+    const auto now = std::chrono::steady_clock::now();
+    if (!pids_.empty() && std::chrono::duration<double>(now - last_rss_sample_).count() >= options_.rss_every_s) {
+      last_rss_sample_ = now;
+      for (const auto& [node, pid] : pids_) rss_samples_[node].push_back(rss_kb(pid));
     }
   }
   // Until the controller is in one of `phases` (stamped after the call), harvesting meanwhile.
@@ -263,22 +296,86 @@ class DdsSoak {
       first = false;
     }
     o << "},\n  \"load_average_start\": " << load_start_ << ",\n  \"load_average_end\": " << load_average()
-      << ",\n  \"rss_kb\": {";
+      << ",\n  \"rss_every_s\": " << options_.rss_every_s << ",\n  \"rss_kb\": {";
     first = true;
     for (const auto& [node, pid] : pids_) {
-      o << (first ? "\n" : ",\n") << "    \"" << node << "\": {\"pid\": " << pid << ", \"start\": " << rss_start_.at(node)
-        << ", \"end\": " << rss_end_.at(node) << "}";
+      const Rss& a = rss_start_.at(node);
+      const Rss& b = rss_end_.at(node);
+      o << (first ? "\n" : ",\n") << "    \"" << node << "\": {\"pid\": " << pid << ", \"start\": " << a.total
+        << ", \"end\": " << b.total << ", \"anon\": [" << a.anon << ", " << b.anon << "], \"file\": [" << a.file
+        << ", " << b.file << "], \"shmem\": [" << a.shmem << ", " << b.shmem << "], \"samples\": [";
+      const auto it = rss_samples_.find(node);
+      if (it != rss_samples_.end())
+        for (std::size_t i = 0; i < it->second.size(); ++i) o << (i ? ", " : "") << it->second[i];
+      o << "]}";
       first = false;
     }
-    o << "\n  },\n  \"error\": \"" << why_ << "\"\n}\n";
+    o << "\n  },\n";
+    pauses_report(o);
+    o << "  \"error\": \"" << why_ << "\"\n}\n";
     return o.str();
   }
 
+  // The monitor's pauses and the controller's long periods with their causes (machine_pause.hpp);
+  // at most kListed of each listed, all counted.
+  void pauses_report(std::ostringstream& o) const {
+    constexpr std::size_t kListed = 100;
+    char buf[512];
+    const auto at_s = [this](std::int64_t t) { return static_cast<double>(t - t0_realtime_) / 1e9; };
+    std::snprintf(buf, sizeof buf,
+                  "  \"monitor\": {\"sleeps\": %ld, \"sched_fifo\": %s, \"threshold_ms\": %.1f, \"max_oversleep_ms\": %.3f, "
+                  "\"steal_ms\": %.0f, \"cpu_pressure_some_ms\": %.0f, \"pauses\": %zu},\n  \"machine_pauses\": [",
+                  monitor_.sleeps(), monitor_.realtime() ? "true" : "false", monitor_.threshold_ms(), monitor_.max_oversleep_ms(), steal_total_ms(),
+                  pressure_total_ms(), pauses_.size());
+    o << buf;
+    for (std::size_t i = 0; i < pauses_.size() && i < kListed; ++i) {
+      const MachinePause& p = pauses_[i];
+      std::snprintf(buf, sizeof buf,
+                    "%s\n    {\"at_s\": %.3f, \"kind\": \"%s\", \"monotonic_ms\": %.3f, \"realtime_ms\": %.3f, "
+                    "\"boottime_ms\": %.3f, \"oversleep_ms\": %.3f, \"steal_ms\": %.0f, \"cpu_pressure_ms\": %.1f}",
+                    i ? "," : "", at_s(p.realtime_from_ns), to_string(p.kind), p.monotonic_ms, p.realtime_ms,
+                    p.boottime_ms, p.oversleep_ms, p.steal_ms, p.cpu_pressure_ms);
+      o << buf;
+    }
+    o << "],\n  \"period_outliers\": [";
+    std::map<std::string, long> missed_by_cause;
+    long missed_in_outliers = 0;
+    for (std::size_t i = 0; i < outliers_.size(); ++i) {
+      const PeriodOutlier& p = outliers_[i];
+      missed_by_cause[p.cause] += p.missed;
+      missed_in_outliers += p.missed;
+      if (i >= kListed) continue;
+      std::snprintf(buf, sizeof buf,
+                    "%s\n    {\"at_s\": %.3f, \"period_ms\": %.3f, \"missed\": %ld, \"cause\": \"%s\", "
+                    "\"covered_ms\": %.3f}",
+                    i ? "," : "", at_s(p.from_ns), p.period_ms(), p.missed, p.cause.c_str(), p.covered_ms);
+      o << buf;
+    }
+    o << "],\n  \"period_outliers_total\": " << outliers_.size() << ",\n  \"missed_cycles_by_cause\": {";
+    missed_by_cause["shorter than " + std::to_string(static_cast<int>(options_.outlier_ms)) + " ms"] =
+        missed_ - missed_in_outliers;
+    bool first = true;
+    for (const auto& [cause, n] : missed_by_cause) {
+      o << (first ? "" : ", ") << "\"" << cause << "\": " << n;
+      first = false;
+    }
+    o << "},\n";
+  }
+  double steal_total_ms() const { return steal_ms_; }
+  double pressure_total_ms() const { return pressure_ms_; }
+
   DdsSoakOptions options_;
   FaultGroup group_;
+  PauseMonitor monitor_;
+  std::vector<MachinePause> pauses_;
+  std::vector<PeriodOutlier> outliers_;
+  std::int64_t t0_realtime_ = 0;
+  double steal_ms_ = -1, pressure_ms_ = -1;
+  std::chrono::steady_clock::time_point last_rss_sample_{};
+  std::map<std::string, std::vector<long>> rss_samples_;
   std::string why_, load_start_;
   std::map<std::string, int> pids_;
-  std::map<std::string, long> rss_start_, rss_end_;
+  std::map<std::string, Rss> rss_start_, rss_end_;
   std::map<std::string, int> ends_, retract_ends_, reasons_;  // reasons_: phase and reason of each other end
   std::vector<double> periods_ms_, cycle_ms_;
   long cycles_ = 0, missed_ = 0, probe_lost_ = 0;
