@@ -2,6 +2,8 @@
 // Case I frames from the simulator in, imaging/target out, compared with the truth at the stamp.
 #include <nsteer/target_tracker/target_tracker_node.hpp>
 
+#include <malloc.h>
+
 #include <cmath>
 #include <fstream>
 #include <iomanip>
@@ -280,6 +282,84 @@ TEST(TargetTrackerNode, EdgePriorAndNeedleMaskAreParameters) {
   EXPECT_EQ(liver.fit.tol_start, ultrasound::TrackerConfig::liver().fit.tol_start);
   EXPECT_NE(liver.center_gain, defaults.center_gain);
   EXPECT_EQ(params("{settings: liver, edge_prior: 0.3}").tracker.edge_prior, 0.3);
+}
+
+// Bytes the process has allocated and not freed (every malloc arena, and mmapped chunks).
+std::size_t heap_in_use() {
+  const struct mallinfo2 m = mallinfo2();
+  return m.uordblks + m.hblkhd;
+}
+
+// Heap the executor's kept events take: their vector's buffer and the strings too long for the
+// small-string buffer (as glibc's malloc chunks: the size plus 8, rounded up to 16, at least 32).
+std::size_t events_heap(const std::vector<runtime::EventRecord>& events) {
+  const auto chunk = [](std::size_t n) { return std::max<std::size_t>(32, (n + 8 + 15) & ~std::size_t{15}); };
+  std::size_t bytes = events.capacity() ? chunk(events.capacity() * sizeof(runtime::EventRecord)) : 0;
+  for (const auto& e : events)
+    for (const std::string* str : {&e.node, &e.text})
+      if (str->capacity() > 15) bytes += chunk(str->capacity() + 1);
+  return bytes;
+}
+
+// The soak's target_tracker grew 7 % in RSS over 10 minutes with ~10 "target lost" events:
+// here the node tracks, loses the target (8 blank frames, as if the probe lost contact; lost
+// after 3) and re-detects it, cycle after cycle. After two warm-up cycles the heap in use, less
+// what the executor's kept events take (2 a cycle), must not grow with the cycles.
+TEST(TargetTrackerNode, HeapDoesNotGrowOverLostAndReacquiredCycles) {
+  Fixture f;
+  runtime::SimExecutor exec({.seed = 1, .codecs = &msgs::codecs()});
+  auto& node_ctx = exec.make_context({"tracker", "target_tracker", "", "sim"});
+  TargetTrackerNode node(node_ctx, params(config_yaml(f)));
+  auto& probe = exec.make_context({"probe", "test", "", "sim"});
+  auto images = probe.writer<imaging::UsImage>("imaging/us_image", Qos::image);
+  long valid = 0, published = 0;
+  probe.subscribe<imaging::Target>("imaging/target", Qos::state, [&](const imaging::Target& t) {
+    ++published;
+    valid += t.valid() ? 1 : 0;
+  });
+  ultrasound::BModeSimulator sim(f.cfg);
+  std::mt19937_64 rng(7);
+  cv::Mat image;
+  int k = 0;
+  auto cycle = [&] {
+    for (int i = 0; i < 46; ++i, ++k) {
+      const runtime::Nanos t = runtime::from_seconds(0.11 * k);
+      exec.run_until(t);
+      sim.render(f.scene(runtime::to_seconds(t)), rng, image);
+      if (i >= 30 && i < 38) image.setTo(40);  // the probe loses contact: lost, then re-detected
+      images.write(to_msg(image, f.cfg.geometry, f.X_0_probe, t));
+    }
+    exec.run_for(runtime::from_seconds(0.05));
+  };
+  auto count = [&](const std::string& what) {
+    long n = 0;
+    for (const auto& e : exec.events()) n += e.text.find(what) != std::string::npos ? 1 : 0;
+    return n;
+  };
+  constexpr int kWarmUp = 4, kCycles = 16;
+  for (int c = 0; c < kWarmUp; ++c) cycle();
+  const auto in_use = [&] { return static_cast<long>(heap_in_use()) - static_cast<long>(events_heap(exec.events())); };
+  const long before = in_use();
+  std::vector<long> growth;
+  for (int c = 0; c < kCycles; ++c) {
+    cycle();
+    growth.push_back(in_use() - before);
+  }
+  std::ostringstream trace_text;
+  for (const long g : growth) trace_text << ' ' << g;
+  const std::string trace = trace_text.str();
+  std::printf("heap in use %ld B after warm-up (less the events); growth after each cycle (B):%s\n", before,
+              trace.c_str());
+  // Every cycle went through lost and re-acquired, and tracked in between.
+  EXPECT_EQ(count("target lost"), kWarmUp + kCycles);
+  EXPECT_EQ(count("target re-acquired"), kWarmUp + kCycles);
+  EXPECT_EQ(published, 46L * (kWarmUp + kCycles));
+  EXPECT_GE(valid, 35L * (kWarmUp + kCycles));
+  // What stays is the executor's and allocator's bookkeeping: 0.7–1.7 kB, up and down by
+  // ~0.1–0.5 kB between cycles. The soak's 1.7 MB over ~5,400 frames and 10 losses would be
+  // ~230 kB here (320 B a frame) or ~2.7 MB (170 kB a loss); a leaked malloc chunk (≥ 32 B) a
+  // frame, 23.5 kB.
+  for (const long g : growth) EXPECT_LT(g, 4096) << trace;
 }
 
 TEST(TargetTrackerNode, ReadmeListsTheDeclaredTopics) {
