@@ -97,6 +97,14 @@ void TargetTrackerNode::on_image(const imaging::UsImage& msg) {
     ctx_.event(runtime::Severity::warn, "frame " + std::to_string(msg.seq()) + " rejected: " + problem);
     return;
   }
+  if (!warmed_up_) {
+    // The re-detection path once, result unused (detect() leaves the tracking state as it was):
+    // its first run starts OpenCV's worker thread, loads libtbbmalloc and pages in the filters'
+    // code, +1.6 MB of RSS, which would otherwise come with the first lost target mid-insertion
+    // (README, Memory).
+    tracker_.detect(decoded_.image, decoded_.geometry);
+    warmed_up_ = true;
+  }
   const ultrasound::TrackResult& r = tracker_.track(decoded_.image, decoded_.geometry);
   if (r.status == ultrasound::TrackStatus::rejected) {  // geometry passed decode; kept for safety
     ++rejected_;

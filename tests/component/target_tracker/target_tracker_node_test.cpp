@@ -362,6 +362,41 @@ TEST(TargetTrackerNode, HeapDoesNotGrowOverLostAndReacquiredCycles) {
   for (const long g : growth) EXPECT_LT(g, 4096) << trace;
 }
 
+// The node runs detect() once on its first frame (the warm-up, README Memory): the tracking
+// that follows, through a loss and a re-detection, is bit for bit that of a tracker without it.
+TEST(TargetTrackerNode, WarmUpDetectionLeavesTheTrackingUnchanged) {
+  Fixture f;
+  const auto p = params(config_yaml(f));
+  ultrasound::TargetTracker warmed(p.tracker), plain(p.tracker);
+  const ultrasound::Circle start{Eigen::Vector2d(p.center_px[0], p.center_px[1]), p.radius_px};
+  warmed.initialise(start);
+  plain.initialise(start);
+  ultrasound::BModeSimulator sim(f.cfg);
+  std::mt19937_64 rng(3);
+  cv::Mat image;
+  int lost = 0, tracked = 0;
+  for (int k = 0; k < 30; ++k) {
+    sim.render(f.scene(0.11 * k), rng, image);
+    if (k >= 12 && k < 18) image.setTo(40);
+    if (k == 0) {
+      ASSERT_TRUE(warmed.detect(image, f.cfg.geometry).has_value());
+    }
+    const ultrasound::TrackResult a = warmed.track(image, f.cfg.geometry);
+    const ultrasound::TrackResult& b = plain.track(image, f.cfg.geometry);
+    ASSERT_EQ(a.status, b.status) << k;
+    EXPECT_EQ(a.valid, b.valid) << k;
+    EXPECT_EQ(a.center_px, b.center_px) << k;
+    EXPECT_EQ(a.radius, b.radius) << k;
+    EXPECT_EQ(a.confidence, b.confidence) << k;
+    EXPECT_EQ(a.ncc, b.ncc) << k;
+    EXPECT_EQ(a.reason, b.reason) << k;
+    lost += a.status == ultrasound::TrackStatus::lost ? 1 : 0;
+    tracked += a.status == ultrasound::TrackStatus::tracked ? 1 : 0;
+  }
+  EXPECT_GE(lost, 3);      // the blank frames lost it ...
+  EXPECT_GE(tracked, 20);  // ... and it was re-detected
+}
+
 TEST(TargetTrackerNode, ReadmeListsTheDeclaredTopics) {
   Fixture f;
   const auto out = run(f, params(config_yaml(f)), 1);

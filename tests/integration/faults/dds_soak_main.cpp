@@ -5,7 +5,8 @@
 // the first INSERT and at the end, load average. Exit 0 when the run lasted and no cycle was
 // missed, 1 otherwise, 2 on bad arguments.
 //
-//   build/bin/nsteer_dds_soak [--minutes M] [--report FILE]      (default 10 minutes)
+//   build/bin/nsteer_dds_soak [--minutes M] [--report FILE] [--rss-every S]
+//   (default 10 minutes; every process's RSS sampled every S seconds, default 60)
 #include "dds_soak.hpp"
 
 #include <cstdlib>
@@ -21,7 +22,7 @@
 
 namespace {
 int usage(const std::string& why) {
-  std::fprintf(stderr, "nsteer_dds_soak: %s\nusage: nsteer_dds_soak [--minutes M] [--report FILE]\n", why.c_str());
+  std::fprintf(stderr, "nsteer_dds_soak: %s\nusage: nsteer_dds_soak [--minutes M] [--report FILE] [--rss-every S]\n", why.c_str());
   return 2;
 }
 }  // namespace
@@ -36,6 +37,11 @@ int main(int argc, char** argv) {
       const double m = std::strtod(argv[++i], &end);
       if (*end != '\0' || !(m > 0.0) || m > 24 * 60) return usage("bad value for --minutes: " + std::string(argv[i]));
       o.seconds = m * 60.0;
+    } else if (a == "--rss-every" && i + 1 < argc) {
+      char* end = nullptr;
+      const double s = std::strtod(argv[++i], &end);
+      if (*end != '\0' || !(s >= 1.0) || s > 3600) return usage("bad value for --rss-every (1 .. 3600 s): " + std::string(argv[i]));
+      o.rss_every_s = s;
     } else if (a == "--report" && i + 1 < argc) {
       report_file = argv[++i];
     } else {

@@ -54,6 +54,7 @@ class TargetTrackerNode : public runtime::Node {
   runtime::Writer<imaging::Target> target_out_;
   DecodedImage decoded_;
   std::uint64_t rejected_ = 0;
+  bool warmed_up_ = false;  // the detection path run once, on the first decoded frame
   ultrasound::TrackStatus last_status_ = ultrasound::TrackStatus::not_initialised;
 };
 
