@@ -355,7 +355,7 @@ TEST(TargetTrackerNode, HeapDoesNotGrowOverLostAndReacquiredCycles) {
   EXPECT_EQ(count("target re-acquired"), kWarmUp + kCycles);
   EXPECT_EQ(published, 46L * (kWarmUp + kCycles));
   EXPECT_GE(valid, 35L * (kWarmUp + kCycles));
-  // What stays is the executor's and allocator's bookkeeping: 0.7–1.7 kB, up and down by
+  // What stays is the executor's and allocator's bookkeeping: 0.6–1.7 kB, up and down by
   // ~0.1–0.5 kB between cycles. The soak's 1.7 MB over ~5,400 frames and 10 losses would be
   // ~230 kB here (320 B a frame) or ~2.7 MB (170 kB a loss); a leaked malloc chunk (≥ 32 B) a
   // frame, 23.5 kB.
