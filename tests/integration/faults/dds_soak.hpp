@@ -8,10 +8,11 @@
 // missed expiries). Samples the probe itself lost (a seq gap) are counted apart and left out
 // of the periods. RSS of every node's process (pid from its heartbeat) from /proc at the first
 // INSERT and at the end (VmRSS, and its anonymous / file-backed / shared-memory parts), and
-// every rss_every_s between. A monitor thread (machine_pause.hpp) records the pauses of the
-// soak's own process; the controller's periods over outlier_ms are listed with their cause
-// ("machine pause" when the monitor was stalled over the same interval, "node" when it was
-// not). Retraction at 10 mm/s (v_retract_mps; the limiter's 5 mm/s caps it)
+// every rss_every_s between. A SCHED_FIFO monitor thread of the soak's own process
+// (machine_pause.hpp) records the machine's pauses; the controller's periods over outlier_ms
+// are listed with their cause ("machine pause" when the monitor was stalled over the same
+// interval, "node" when it was not), both with at_s, seconds from the first INSERT (negative:
+// during the start-up). Retraction at 10 mm/s (v_retract_mps; the limiter's 5 mm/s caps it)
 // to keep the cycle short. Used by the tool nsteer_dds_soak and the short ctest dds_soak_test.
 #pragma once
 
