@@ -19,6 +19,9 @@
   // of the time to the first frame is the browser's own (loading the page) and how much the console's.
   stats.scriptMs = performance.now();
   stats.firstFrameMs = null;
+  // The first frame's way, ms after navigation start: request sent, headers in, body in, decoded.
+  stats.firstImage = null;
+  stats.firstStateMs = null;
   const stateTimes = [];
   const frameTimes = [];
   const rate = (times, now) => {
@@ -96,19 +99,27 @@
   async function fetchImage(seq) {
     imagesInFlight++;
     requestedImageSeq = seq;
+    const way = stats.firstFrameMs === null ? { seq, fetchMs: performance.now() } : null;
     try {
       // That frame while the console keeps it; seq < 0: the one the console shows now.
       const r = await fetch(seq < 0 ? '/api/image' : '/api/image?seq=' + seq, { cache: 'no-store' });
+      if (way) way.headersMs = performance.now();
       if (r.ok) {
         const got = Number(r.headers.get('X-Image-Seq'));
-        const b = await createImageBitmap(await r.blob());
+        const blob = await r.blob();
+        if (way) way.bodyMs = performance.now();
+        const b = await createImageBitmap(blob);
+        if (way) way.decodedMs = performance.now();
         if (got > shownImageSeq || got + 1000 < shownImageSeq) {  // newer, or the imager restarted
           if (bitmap) bitmap.close();
           bitmap = b;
           shownImageSeq = got;
           stats.frames++;
           frameTimes.push(performance.now());
-          if (stats.firstFrameMs === null) stats.firstFrameMs = performance.now();
+          if (stats.firstFrameMs === null) {
+            stats.firstFrameMs = performance.now();
+            stats.firstImage = way;
+          }
         } else {
           b.close();
         }
@@ -353,6 +364,7 @@
   function onState(s) {
     const now = performance.now();
     stats.lastStateAt = now;
+    if (stats.firstStateMs === null) stats.firstStateMs = now;
     if (!(s.now > shownNow)) return;
     shownNow = s.now;
     state = s;

@@ -70,6 +70,42 @@ const step = (what) => console.error('STEP ' + ((Date.now() - started) / 1000).t
       await sleep(100);
     }
     step('a frame at the console');
+    // Where the time to the first frame goes, seen by chromium itself (devtools protocol): every
+    // request of the first seconds, with when it was queued, connected, sent, answered, finished
+    // (ms after the document's request; CDP's monotonic clock).
+    const net = new Map();
+    let navBase = null;
+    const cdp = await context.newCDPSession(page);
+    const rel = (t) => (navBase === null ? null : Math.round((t - navBase) * 10000) / 10);
+    cdp.on('Network.requestWillBeSent', (e) => {
+      if (navBase === null && e.type === 'Document') navBase = e.timestamp;
+      if (net.size < 40) net.set(e.requestId, { url: e.request.url.replace(/^https?:\/\/[^/]+/, ''), sent: rel(e.timestamp) });
+    });
+    cdp.on('Network.responseReceived', (e) => {
+      const r = net.get(e.requestId);
+      if (!r) return;
+      r.response = rel(e.timestamp);
+      const t = e.response.timing;
+      if (t) {
+        r.start = rel(t.requestTime);
+        const at = (v) => (v >= 0 ? Math.round((t.requestTime - navBase) * 10000 + v * 10) / 10 : null);
+        r.connect = at(t.connectStart);
+        r.send = at(t.sendStart);
+        r.headers = at(t.receiveHeadersEnd);
+      }
+    });
+    cdp.on('Network.loadingFinished', (e) => { const r = net.get(e.requestId); if (r) r.finished = rel(e.timestamp); });
+    cdp.on('Network.loadingFailed', (e) => { const r = net.get(e.requestId); if (r) r.failed = rel(e.timestamp) + ' ' + e.errorText; });
+    await cdp.send('Network.enable');
+    // The page's main thread: its long tasks (> 50 ms) and first paints, from navigation start.
+    await page.addInitScript(() => {
+      window.nsteerLongTasks = [];
+      try {
+        new PerformanceObserver((list) => {
+          for (const e of list.getEntries()) window.nsteerLongTasks.push([Math.round(e.startTime), Math.round(e.duration)]);
+        }).observe({ type: 'longtask', buffered: true });
+      } catch (e) { /* not supported */ }
+    });
     const t0 = Date.now();
     await page.goto(url, { waitUntil: 'domcontentloaded' });
     await page.waitForFunction(() => window.nsteerStats && window.nsteerStats.frames >= 1, null, { timeout: 20000 });
@@ -77,6 +113,12 @@ const step = (what) => console.error('STEP ' + ((Date.now() - started) / 1000).t
     const first = await stats();
     result.page_script_ms = first.scriptMs;  // after navigation start: the page's script ran
     result.page_first_frame_ms = first.firstFrameMs;  // ... and drew the first frame
+    result.page_first_state_ms = first.firstStateMs;
+    result.page_first_image = first.firstImage;  // its fetch: sent, headers, body, decoded
+    result.network = Array.from(net.values());
+    result.page_long_tasks = await page.evaluate(() => window.nsteerLongTasks);
+    result.page_paints = await page.evaluate(() => performance.getEntriesByType('paint').map((e) => [e.name, Math.round(e.startTime)]));
+    await cdp.send('Network.disable');
     step('live frame on the page');
     const streamStart = Date.now();
     const s0 = await stats();
