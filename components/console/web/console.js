@@ -22,6 +22,11 @@
   // The first frame's way, ms after navigation start: request sent, headers in, body in, decoded.
   stats.firstImage = null;
   stats.firstStateMs = null;
+  stats.firstFrameShownMs = null;  // the next animation frame after the first frame was drawn: on screen
+  const firstFrameDrawn = () => {
+    stats.firstFrameMs = performance.now();
+    requestAnimationFrame(() => { stats.firstFrameShownMs = performance.now(); });
+  };
   const stateTimes = [];
   const frameTimes = [];
   const rate = (times, now) => {
@@ -117,7 +122,7 @@
           stats.frames++;
           frameTimes.push(performance.now());
           if (stats.firstFrameMs === null) {
-            stats.firstFrameMs = performance.now();
+            firstFrameDrawn();
             stats.firstImage = way;
           }
         } else {
@@ -128,6 +133,45 @@
     imagesInFlight--;
     drawImage();
   }
+
+  // The first frame comes with the page (its <img>, requested with the page's files): drawn as
+  // soon as both it and this script are there, without a request of its own after the script
+  // ran. Its seq is not known (an <img> has no response headers), so it is shown without an
+  // overlay until the first state names a frame, which then replaces it.
+  let firstFrameWaiting = true;
+  async function showFirstFrame() {
+    const img = $('first-frame');
+    if (!firstFrameWaiting || !img.complete || img.naturalWidth === 0) return;
+    firstFrameWaiting = false;
+    const way = { seq: null, source: 'img', loadedMs: performance.now() };
+    const rt = performance.getEntriesByName(img.src)[0];  // its request, as for a fetch
+    if (rt) Object.assign(way, { fetchMs: rt.startTime, headersMs: rt.responseStart, bodyMs: rt.responseEnd });
+    try {
+      const b = await createImageBitmap(img);
+      way.decodedMs = performance.now();
+      if (bitmap || stats.firstFrameMs !== null) {
+        b.close();  // a fetched frame was first
+      } else {
+        bitmap = b;
+        drawnKey = '';  // the canvas may show "no frame" under the same key (seq -1)
+        stats.frames++;
+        frameTimes.push(performance.now());
+        firstFrameDrawn();
+        stats.firstImage = way;
+      }
+    } catch (err) { /* the states name the next frame */ }
+    img.remove();
+    drawImage();
+  }
+  $('first-frame').addEventListener('load', showFirstFrame);
+  // No frame yet (404) or a failed request: as before the <img>, one request of its own.
+  const firstFrameFailed = () => {
+    if (!firstFrameWaiting) return;
+    firstFrameWaiting = false;
+    $('first-frame').remove();
+    fetchImage(-1);
+  };
+  $('first-frame').addEventListener('error', firstFrameFailed);
 
   function drawImage() {
     const canvas = $('image');
@@ -181,7 +225,10 @@
   function showOverlayInfo(t) {
     const e = $('overlay-info');
     if (!bitmap) { e.className = 'overlay-info'; e.textContent = ''; return; }
-    if (!t) {
+    if (!t && shownImageSeq < 0) {
+      e.className = 'overlay-info';
+      e.textContent = 'first frame: the overlay comes with the next one';
+    } else if (!t) {
       e.className = 'overlay-info';
       e.textContent = 'no imaging/target for this frame';
       stats.overlayNone++;
@@ -423,8 +470,9 @@
   setInterval(() => {
     if (stats.lastStateAt > 0 && performance.now() - stats.lastStateAt > LINK_TIMEOUT_MS) setLink(false, 'NO DATA — connection lost');
   }, POLL_MS);
-  // The newest frame at once, without waiting for the first state to name one; its overlay
-  // follows with that state.
-  fetchImage(-1);
+  // The newest frame at once (the page's <img>, requested with the page), without waiting for
+  // the first state to name one; that state's frame follows with its overlay.
+  if ($('first-frame').complete && $('first-frame').naturalWidth === 0) firstFrameFailed();  // failed before this script ran
+  else showFirstFrame();
   openStream();
 })();

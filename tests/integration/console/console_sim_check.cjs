@@ -108,9 +108,24 @@ const step = (what) => console.error('STEP ' + ((Date.now() - started) / 1000).t
     });
     const t0 = Date.now();
     await page.goto(url, { waitUntil: 'domcontentloaded' });
-    await page.waitForFunction(() => window.nsteerStats && window.nsteerStats.frames >= 1, null, { timeout: 20000 });
-    result.live_frame_ms = Date.now() - t0;
+    // Polled with a plain evaluate, not waitForFunction: that injects playwright's large script
+    // into the page, whose compilation on a starved renderer was a 1.3 s long task that held up
+    // the page's own fetch callbacks and drawing (one run: network done at 2.0 s, frame drawn at 2.9 s).
+    for (;;) {
+      const shown = await page.evaluate(() => (window.nsteerStats ? window.nsteerStats.firstFrameShownMs : null)).catch(() => null);
+      if (shown !== null) break;
+      if (Date.now() - t0 > 20000) throw new Error('no live frame on the page within 20 s');
+      await sleep(50);
+    }
+    result.harness_saw_frame_ms = Date.now() - t0;  // when this script noticed it
     const first = await stats();
+    // The live frame: from the navigation request to the page showing the frame, i.e. the next
+    // animation frame after it was drawn (the page's clock, performance.timeOrigin + ms, is this
+    // machine's wall clock as Date.now()).
+    const origin = await page.evaluate(() => performance.timeOrigin);
+    result.navigation_start_ms = origin - t0;
+    result.live_frame_ms = origin + first.firstFrameShownMs - t0;
+    result.page_first_frame_shown_ms = first.firstFrameShownMs;
     result.page_script_ms = first.scriptMs;  // after navigation start: the page's script ran
     result.page_first_frame_ms = first.firstFrameMs;  // ... and drew the first frame
     result.page_first_state_ms = first.firstStateMs;
