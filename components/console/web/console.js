@@ -22,11 +22,26 @@
   // The first frame's way, ms after navigation start: request sent, headers in, body in, decoded.
   stats.firstImage = null;
   stats.firstStateMs = null;
-  stats.firstFrameShownMs = null;  // the next animation frame after the first frame was drawn: on screen
+  // The first frame on screen: the browser's paint time of the page's <img> (Element Timing), or
+  // the next animation frame after the first frame was drawn on the canvas, whichever is first.
+  stats.firstFrameShownMs = null;
+  stats.firstFrameShownBy = null;
+  const firstFrameShown = (ms, by) => {
+    if (stats.firstFrameShownMs !== null && stats.firstFrameShownMs <= ms) return;  // the earlier one
+    stats.firstFrameShownMs = ms;
+    stats.firstFrameShownBy = by;
+  };
   const firstFrameDrawn = () => {
     stats.firstFrameMs = performance.now();
-    requestAnimationFrame(() => { stats.firstFrameShownMs = performance.now(); });
+    requestAnimationFrame(() => firstFrameShown(performance.now(), 'canvas'));
   };
+  try {
+    new PerformanceObserver((list) => {
+      for (const e of list.getEntries()) {
+        if (e.identifier === 'first-frame' && e.renderTime > 0) firstFrameShown(e.renderTime, 'img');
+      }
+    }).observe({ type: 'element', buffered: true });
+  } catch (err) { /* no Element Timing: the canvas's time */ }
   const stateTimes = [];
   const frameTimes = [];
   const rate = (times, now) => {
@@ -134,10 +149,10 @@
     drawImage();
   }
 
-  // The first frame comes with the page (its <img>, requested with the page's files): drawn as
-  // soon as both it and this script are there, without a request of its own after the script
-  // ran. Its seq is not known (an <img> has no response headers), so it is shown without an
-  // overlay until the first state names a frame, which then replaces it.
+  // The first frame comes with the page (its <img>, requested with the page's files and shown
+  // by the browser before this script runs): drawn on the canvas as soon as both are there,
+  // without a request of its own. Its seq is not known (an <img> has no response headers), so
+  // it is shown without an overlay until the first state names a frame, which then replaces it.
   let firstFrameWaiting = true;
   async function showFirstFrame() {
     const img = $('first-frame');
@@ -169,6 +184,7 @@
     if (!firstFrameWaiting) return;
     firstFrameWaiting = false;
     $('first-frame').remove();
+    $('image').hidden = false;
     fetchImage(-1);
   };
   $('first-frame').addEventListener('error', firstFrameFailed);
@@ -182,6 +198,11 @@
     drawnKey = key;
     showOverlayInfo(t);
     if (bitmap) {
+      if (canvas.hidden) {  // the canvas takes the <img>'s place
+        canvas.hidden = false;
+        const img = $('first-frame');
+        if (img) img.remove();
+      }
       if (canvas.width !== bitmap.width || canvas.height !== bitmap.height) {
         canvas.width = bitmap.width;
         canvas.height = bitmap.height;

@@ -112,7 +112,7 @@ const step = (what) => console.error('STEP ' + ((Date.now() - started) / 1000).t
     // into the page, whose compilation on a starved renderer was a 1.3 s long task that held up
     // the page's own fetch callbacks and drawing (one run: network done at 2.0 s, frame drawn at 2.9 s).
     for (;;) {
-      const shown = await page.evaluate(() => (window.nsteerStats ? window.nsteerStats.firstFrameShownMs : null)).catch(() => null);
+      const shown = await page.evaluate(() => (window.nsteerStats && window.nsteerStats.frames >= 1 ? window.nsteerStats.firstFrameShownMs : null)).catch(() => null);
       if (shown !== null) break;
       if (Date.now() - t0 > 20000) throw new Error('no live frame on the page within 20 s');
       await sleep(50);
@@ -126,6 +126,7 @@ const step = (what) => console.error('STEP ' + ((Date.now() - started) / 1000).t
     result.navigation_start_ms = origin - t0;
     result.live_frame_ms = origin + first.firstFrameShownMs - t0;
     result.page_first_frame_shown_ms = first.firstFrameShownMs;
+    result.page_first_frame_shown_by = first.firstFrameShownBy;  // 'img' (the page's <img>, Element Timing) or 'canvas'
     result.page_script_ms = first.scriptMs;  // after navigation start: the page's script ran
     result.page_first_frame_ms = first.firstFrameMs;  // ... and drew the first frame
     result.page_first_state_ms = first.firstStateMs;

@@ -198,10 +198,12 @@ TEST(ConsoleSim, PageOnTheSimulatedSystemOverDds) {
   // A live frame (goal < 2 s; bound 15 s); the image really is on the canvas.
   report_goal("first live frame after navigation", r["live_frame_ms"].get<double>(), "ms", 2000.0, false);
   std::printf("  of which: navigation started %.0f ms after the request; after that the page's script ran at %.0f ms, "
-              "drew the first frame at %.0f ms, showed it (next animation frame) at %.0f ms; the browser script noticed "
-              "it %.0f ms after the request\n",
+              "drew the first frame on its canvas at %.0f ms; a frame was on screen at %.0f ms (%s); the browser script "
+              "noticed it %.0f ms after the request\n",
               r["navigation_start_ms"].get<double>(), r["page_script_ms"].get<double>(),
               r["page_first_frame_ms"].get<double>(), r["page_first_frame_shown_ms"].get<double>(),
+              r["page_first_frame_shown_by"] == "img" ? "the page's <img>, its paint time by Element Timing"
+                                                       : "the canvas, the next animation frame after drawing",
               r["harness_saw_frame_ms"].get<double>());
   EXPECT_LT(r["live_frame_ms"].get<double>(), 15000.0);
   EXPECT_GT(r["image_mean"].get<double>(), 5.0) << "the canvas shows the frame, not black";
