@@ -108,9 +108,9 @@ const step = (what) => console.error('STEP ' + ((Date.now() - started) / 1000).t
     });
     const t0 = Date.now();
     await page.goto(url, { waitUntil: 'domcontentloaded' });
-    // Polled with a plain evaluate, not waitForFunction: that injects playwright's large script
-    // into the page, whose compilation on a starved renderer was a 1.3 s long task that held up
-    // the page's own fetch callbacks and drawing (one run: network done at 2.0 s, frame drawn at 2.9 s).
+    // Polled with a plain evaluate. Either that or waitForFunction injects playwright's script
+    // into the page, a main-thread task of 1.3-1.9 s on a starved renderer, right after the page's
+    // script: so the frame is judged by the page's own clock below, not by when this loop sees it.
     for (;;) {
       const shown = await page.evaluate(() => (window.nsteerStats && window.nsteerStats.frames >= 1 ? window.nsteerStats.firstFrameShownMs : null)).catch(() => null);
       if (shown !== null) break;
