@@ -19,6 +19,29 @@
   // of the time to the first frame is the browser's own (loading the page) and how much the console's.
   stats.scriptMs = performance.now();
   stats.firstFrameMs = null;
+  // The first frame's way, ms after navigation start: request sent, headers in, body in, decoded.
+  stats.firstImage = null;
+  stats.firstStateMs = null;
+  // The first frame on screen: the browser's paint time of the page's <img> (Element Timing), or
+  // the next animation frame after the first frame was drawn on the canvas, whichever is first.
+  stats.firstFrameShownMs = null;
+  stats.firstFrameShownBy = null;
+  const firstFrameShown = (ms, by) => {
+    if (stats.firstFrameShownMs !== null && stats.firstFrameShownMs <= ms) return;  // the earlier one
+    stats.firstFrameShownMs = ms;
+    stats.firstFrameShownBy = by;
+  };
+  const firstFrameDrawn = () => {
+    stats.firstFrameMs = performance.now();
+    requestAnimationFrame(() => firstFrameShown(performance.now(), 'canvas'));
+  };
+  try {
+    new PerformanceObserver((list) => {
+      for (const e of list.getEntries()) {
+        if (e.identifier === 'first-frame' && e.renderTime > 0) firstFrameShown(e.renderTime, 'img');
+      }
+    }).observe({ type: 'element', buffered: true });
+  } catch (err) { /* no Element Timing: the canvas's time */ }
   const stateTimes = [];
   const frameTimes = [];
   const rate = (times, now) => {
@@ -96,19 +119,27 @@
   async function fetchImage(seq) {
     imagesInFlight++;
     requestedImageSeq = seq;
+    const way = stats.firstFrameMs === null ? { seq, fetchMs: performance.now() } : null;
     try {
       // That frame while the console keeps it; seq < 0: the one the console shows now.
       const r = await fetch(seq < 0 ? '/api/image' : '/api/image?seq=' + seq, { cache: 'no-store' });
+      if (way) way.headersMs = performance.now();
       if (r.ok) {
         const got = Number(r.headers.get('X-Image-Seq'));
-        const b = await createImageBitmap(await r.blob());
+        const blob = await r.blob();
+        if (way) way.bodyMs = performance.now();
+        const b = await createImageBitmap(blob);
+        if (way) way.decodedMs = performance.now();
         if (got > shownImageSeq || got + 1000 < shownImageSeq) {  // newer, or the imager restarted
           if (bitmap) bitmap.close();
           bitmap = b;
           shownImageSeq = got;
           stats.frames++;
           frameTimes.push(performance.now());
-          if (stats.firstFrameMs === null) stats.firstFrameMs = performance.now();
+          if (stats.firstFrameMs === null) {
+            firstFrameDrawn();
+            stats.firstImage = way;
+          }
         } else {
           b.close();
         }
@@ -117,6 +148,46 @@
     imagesInFlight--;
     drawImage();
   }
+
+  // The first frame comes with the page (its <img>, requested with the page's files and shown
+  // by the browser before this script runs): drawn on the canvas as soon as both are there,
+  // without a request of its own. Its seq is not known (an <img> has no response headers), so
+  // it is shown without an overlay until the first state names a frame, which then replaces it.
+  let firstFrameWaiting = true;
+  async function showFirstFrame() {
+    const img = $('first-frame');
+    if (!firstFrameWaiting || !img.complete || img.naturalWidth === 0) return;
+    firstFrameWaiting = false;
+    const way = { seq: null, source: 'img', loadedMs: performance.now() };
+    const rt = performance.getEntriesByName(img.src)[0];  // its request, as for a fetch
+    if (rt) Object.assign(way, { fetchMs: rt.startTime, headersMs: rt.responseStart, bodyMs: rt.responseEnd });
+    try {
+      const b = await createImageBitmap(img);
+      way.decodedMs = performance.now();
+      if (bitmap || stats.firstFrameMs !== null) {
+        b.close();  // a fetched frame was first
+      } else {
+        bitmap = b;
+        drawnKey = '';  // the canvas may show "no frame" under the same key (seq -1)
+        stats.frames++;
+        frameTimes.push(performance.now());
+        firstFrameDrawn();
+        stats.firstImage = way;
+      }
+    } catch (err) { /* the states name the next frame */ }
+    img.remove();
+    drawImage();
+  }
+  $('first-frame').addEventListener('load', showFirstFrame);
+  // No frame yet (404) or a failed request: as before the <img>, one request of its own.
+  const firstFrameFailed = () => {
+    if (!firstFrameWaiting) return;
+    firstFrameWaiting = false;
+    $('first-frame').remove();
+    $('image').hidden = false;
+    fetchImage(-1);
+  };
+  $('first-frame').addEventListener('error', firstFrameFailed);
 
   function drawImage() {
     const canvas = $('image');
@@ -127,6 +198,11 @@
     drawnKey = key;
     showOverlayInfo(t);
     if (bitmap) {
+      if (canvas.hidden) {  // the canvas takes the <img>'s place
+        canvas.hidden = false;
+        const img = $('first-frame');
+        if (img) img.remove();
+      }
       if (canvas.width !== bitmap.width || canvas.height !== bitmap.height) {
         canvas.width = bitmap.width;
         canvas.height = bitmap.height;
@@ -170,7 +246,10 @@
   function showOverlayInfo(t) {
     const e = $('overlay-info');
     if (!bitmap) { e.className = 'overlay-info'; e.textContent = ''; return; }
-    if (!t) {
+    if (!t && shownImageSeq < 0) {
+      e.className = 'overlay-info';
+      e.textContent = 'first frame: the overlay comes with the next one';
+    } else if (!t) {
       e.className = 'overlay-info';
       e.textContent = 'no imaging/target for this frame';
       stats.overlayNone++;
@@ -353,6 +432,7 @@
   function onState(s) {
     const now = performance.now();
     stats.lastStateAt = now;
+    if (stats.firstStateMs === null) stats.firstStateMs = now;
     if (!(s.now > shownNow)) return;
     shownNow = s.now;
     state = s;
@@ -411,8 +491,9 @@
   setInterval(() => {
     if (stats.lastStateAt > 0 && performance.now() - stats.lastStateAt > LINK_TIMEOUT_MS) setLink(false, 'NO DATA — connection lost');
   }, POLL_MS);
-  // The newest frame at once, without waiting for the first state to name one; its overlay
-  // follows with that state.
-  fetchImage(-1);
+  // The newest frame at once (the page's <img>, requested with the page), without waiting for
+  // the first state to name one; that state's frame follows with its overlay.
+  if ($('first-frame').complete && $('first-frame').naturalWidth === 0) firstFrameFailed();  // failed before this script ran
+  else showFirstFrame();
   openStream();
 })();

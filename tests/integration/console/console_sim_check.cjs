@@ -70,13 +70,71 @@ const step = (what) => console.error('STEP ' + ((Date.now() - started) / 1000).t
       await sleep(100);
     }
     step('a frame at the console');
+    // Where the time to the first frame goes, seen by chromium itself (devtools protocol): every
+    // request of the first seconds, with when it was queued, connected, sent, answered, finished
+    // (ms after the document's request; CDP's monotonic clock).
+    const net = new Map();
+    let navBase = null;
+    const cdp = await context.newCDPSession(page);
+    const rel = (t) => (navBase === null ? null : Math.round((t - navBase) * 10000) / 10);
+    cdp.on('Network.requestWillBeSent', (e) => {
+      if (navBase === null && e.type === 'Document') navBase = e.timestamp;
+      if (net.size < 40) net.set(e.requestId, { url: e.request.url.replace(/^https?:\/\/[^/]+/, ''), sent: rel(e.timestamp) });
+    });
+    cdp.on('Network.responseReceived', (e) => {
+      const r = net.get(e.requestId);
+      if (!r) return;
+      r.response = rel(e.timestamp);
+      const t = e.response.timing;
+      if (t) {
+        r.start = rel(t.requestTime);
+        const at = (v) => (v >= 0 ? Math.round((t.requestTime - navBase) * 10000 + v * 10) / 10 : null);
+        r.connect = at(t.connectStart);
+        r.send = at(t.sendStart);
+        r.headers = at(t.receiveHeadersEnd);
+      }
+    });
+    cdp.on('Network.loadingFinished', (e) => { const r = net.get(e.requestId); if (r) r.finished = rel(e.timestamp); });
+    cdp.on('Network.loadingFailed', (e) => { const r = net.get(e.requestId); if (r) r.failed = rel(e.timestamp) + ' ' + e.errorText; });
+    await cdp.send('Network.enable');
+    // The page's main thread: its long tasks (> 50 ms) and first paints, from navigation start.
+    await page.addInitScript(() => {
+      window.nsteerLongTasks = [];
+      try {
+        new PerformanceObserver((list) => {
+          for (const e of list.getEntries()) window.nsteerLongTasks.push([Math.round(e.startTime), Math.round(e.duration)]);
+        }).observe({ type: 'longtask', buffered: true });
+      } catch (e) { /* not supported */ }
+    });
     const t0 = Date.now();
     await page.goto(url, { waitUntil: 'domcontentloaded' });
-    await page.waitForFunction(() => window.nsteerStats && window.nsteerStats.frames >= 1, null, { timeout: 20000 });
-    result.live_frame_ms = Date.now() - t0;
+    // Polled with a plain evaluate. Either that or waitForFunction injects playwright's script
+    // into the page, a main-thread task of 1.3-1.9 s on a starved renderer, right after the page's
+    // script: so the frame is judged by the page's own clock below, not by when this loop sees it.
+    for (;;) {
+      const shown = await page.evaluate(() => (window.nsteerStats && window.nsteerStats.frames >= 1 ? window.nsteerStats.firstFrameShownMs : null)).catch(() => null);
+      if (shown !== null) break;
+      if (Date.now() - t0 > 20000) throw new Error('no live frame on the page within 20 s');
+      await sleep(50);
+    }
+    result.harness_saw_frame_ms = Date.now() - t0;  // when this script noticed it
     const first = await stats();
+    // The live frame: from the navigation request to the page showing the frame, i.e. the next
+    // animation frame after it was drawn (the page's clock, performance.timeOrigin + ms, is this
+    // machine's wall clock as Date.now()).
+    const origin = await page.evaluate(() => performance.timeOrigin);
+    result.navigation_start_ms = origin - t0;
+    result.live_frame_ms = origin + first.firstFrameShownMs - t0;
+    result.page_first_frame_shown_ms = first.firstFrameShownMs;
+    result.page_first_frame_shown_by = first.firstFrameShownBy;  // 'img' (the page's <img>, Element Timing) or 'canvas'
     result.page_script_ms = first.scriptMs;  // after navigation start: the page's script ran
     result.page_first_frame_ms = first.firstFrameMs;  // ... and drew the first frame
+    result.page_first_state_ms = first.firstStateMs;
+    result.page_first_image = first.firstImage;  // its fetch: sent, headers, body, decoded
+    result.network = Array.from(net.values());
+    result.page_long_tasks = await page.evaluate(() => window.nsteerLongTasks);
+    result.page_paints = await page.evaluate(() => performance.getEntriesByType('paint').map((e) => [e.name, Math.round(e.startTime)]));
+    await cdp.send('Network.disable');
     step('live frame on the page');
     const streamStart = Date.now();
     const s0 = await stats();
