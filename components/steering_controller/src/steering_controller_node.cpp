@@ -97,6 +97,8 @@ SteeringControllerNode::Params SteeringControllerNode::Params::load(runtime::Par
   c.sigma_min_distance = r.optional("sigma_min_distance_m", c.sigma_min_distance, "m",
                                     "e3 dropped while the target is closer to the tip axis", Range{0.0, 0.01});
   c.pinv.damping = r.optional("damping", c.pinv.damping, "", "pseudo-inverse damping (on J·S)", Range{0.0, 1.0});
+  c.damping_remote_centre = r.optional("damping_remote_centre", c.damping_remote_centre, "",
+                                       "pseudo-inverse damping (on J·S) with remote_centre", Range{0.0, 1.0});
   c.pinv.rank_tolerance =
       r.optional("rank_tolerance", c.pinv.rank_tolerance, "", "singular values below this × the largest are dropped",
                  Range{0.0, 0.5});

@@ -1,5 +1,6 @@
 #include <nsteer/control/controller.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -39,6 +40,10 @@ std::string ControllerParams::invalid_reason() const {
   }
   if (!(std::isfinite(pinv.damping) && pinv.damping >= 0.0)) {
     s << "damping = " << pinv.damping << ": must be finite and >= 0";
+    return s.str();
+  }
+  if (!(std::isfinite(damping_remote_centre) && damping_remote_centre >= 0.0)) {
+    s << "damping_remote_centre = " << damping_remote_centre << ": must be finite and >= 0";
     return s.str();
   }
   if (!(std::isfinite(pinv.rank_tolerance) && pinv.rank_tolerance >= 0.0 && pinv.rank_tolerance < 1.0)) {
@@ -139,7 +144,12 @@ void SteeringController::cycle(const SteeringModel& model, const Measurements& m
 
   const Eigen::Map<const Vector8d> scale(params_.input_scale.data());
   J_scaled_ = out.J * scale.asDiagonal();
-  const PseudoInverseResult sol = damped_pseudo_inverse_solve(J_scaled_, out.rate, params_.pinv);
+  // ② with e5: its own damping (controller.hpp, damping_remote_centre).
+  PseudoInverseOptions pinv = params_.pinv;
+  if (params_.method == Method::remote_centre && std::find(tasks.begin(), tasks.end(), &e5_) != tasks.end()) {
+    pinv.damping = params_.damping_remote_centre;
+  }
+  const PseudoInverseResult sol = damped_pseudo_inverse_solve(J_scaled_, out.rate, pinv);
   out.v_raw = scale.cwiseProduct(sol.v);
   out.rank = sol.rank;
   out.limiter = limit(out.v_raw, v_prev, dt, params_.limits);

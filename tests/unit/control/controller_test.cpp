@@ -253,6 +253,11 @@ TEST(ControllerParams, NamesTheBadKey) {
   p.lambda_force_remote_centre = -1.0;
   EXPECT_NE(p.invalid_reason().find("lambda_force_remote_centre"), std::string::npos);
   p = {};
+  p.damping_remote_centre = -1e-4;
+  EXPECT_NE(p.invalid_reason().find("damping_remote_centre"), std::string::npos);
+  p.damping_remote_centre = std::nan("");
+  EXPECT_NE(p.invalid_reason().find("damping_remote_centre"), std::string::npos);
+  p = {};
   p.fd.linear = -1.0;
   EXPECT_NE(p.invalid_reason().find("fd_step_linear"), std::string::npos);
   p = {};

@@ -17,8 +17,9 @@ namespace {
 
 constexpr double kSurface = 0.02;  // m, NID tip → tissue surface along the initial NID axis
 
-needle::TissueParams tissue(double surface = kSurface) {
-  needle::TissueParams t = needle::TissueParams::gelatin_14_9();  // K = 35 kN/m²
+needle::TissueParams tissue(double surface = kSurface, bool liver = false) {
+  // K = 35 kN/m²; liver_in_gelatin: 20 kN/m² from 15 to 65 mm along the path
+  needle::TissueParams t = liver ? needle::TissueParams::liver_in_gelatin() : needle::TissueParams::gelatin_14_9();
   t.surface_point_0 = Eigen::Vector3d(0.0, 0.0, surface);
   t.surface_normal_0 = Eigen::Vector3d::UnitZ();
   return t;
@@ -26,8 +27,8 @@ needle::TissueParams tissue(double surface = kSurface) {
 
 // NID at the origin, axis +z; `length` of needle outside, stepped in from the surface so the
 // rest path is cut (0.5 mm insertion steps).
-NeedleSteeringModel make_model(double length, double surface = kSurface) {
-  NeedleSteeringModel m(needle::Model(needle::NeedleParams::biopsy_23g(), tissue(surface)));
+NeedleSteeringModel make_model(double length, double surface = kSurface, bool liver = false) {
+  NeedleSteeringModel m(needle::Model(needle::NeedleParams::biopsy_23g(), tissue(surface, liver)));
   ModelInputs in = m.inputs();
   for (double l = 0.012; ; l = std::min(l + 0.5e-3, length)) {
     in.length_outside = l;
@@ -284,8 +285,8 @@ struct BaseForce {
   double max_rcm = 0.0;  // m, largest distance of the insertion point to the NID axis
 };
 
-BaseForce lateral_force_under_motion(const ControllerParams& p) {
-  NeedleSteeringModel m = make_model(0.05);
+BaseForce lateral_force_under_motion(const ControllerParams& p, bool liver = false) {
+  NeedleSteeringModel m = make_model(0.05, kSurface, liver);
   SteeringController c(p, m);
   Measurements meas;
   meas.p_0_target = m.view().X_0_tip * Eigen::Vector3d(0.0, 0.0, 0.03);
@@ -347,6 +348,36 @@ TEST(MotionCompensation, RemoteCentreCompensatesWithItsOwnStifferGain) {
   EXPECT_LT(now.mean, 0.8 * before.mean);
   EXPECT_GE(off.max, 5.0 * now.max);
   EXPECT_LE(now.max_rcm, off.max_rcm + 0.05e-3);
+}
+
+TEST(MotionCompensation, RemoteCentreDoesNotRunAwayWhenTheVelocityBoxBinds) {
+  // ②'s e5 rows (lateral base force) and axis rows (insertion point on the NID axis) are nearly
+  // dependent: relieving the force by moving the NID sideways moves its axis off the insertion
+  // point. With the pseudo-inverse damped at 1e-5 the solution grew to ~10 rad/s of ω_y, the
+  // velocity box scaled the whole twist by ~0.02, e5's achieved rate fell below the tissue's push
+  // and the force ran away: 186 mN at 40/s in gelatin, 247 mN at 30/s (the default gain) in
+  // liver_in_gelatin (edge 24–26/s there). damping_remote_centre bounds the solution in that
+  // direction. The bent needle starts at 8.87 mN (gelatin) / 8.83 mN (liver) before any motion.
+  ControllerParams p;
+  p.method = Method::remote_centre;
+  ControllerParams off_p = p;
+  off_p.lateral_force_task = false;
+  struct Run {
+    double lambda;
+    bool liver;
+  };
+  for (const Run run : {Run{40.0, false}, Run{100.0, false}, Run{30.0, true}, Run{60.0, true}}) {
+    p.lambda_force_remote_centre = run.lambda;
+    const BaseForce on = lateral_force_under_motion(p, run.liver);
+    const BaseForce off = lateral_force_under_motion(off_p, run.liver);
+    std::printf("method 2, %s, lambda_force_remote_centre %.0f/s: max |f_lat| %.2f mN (e5 off %.1f), insertion point "
+                "<= %.3f mm off the NID axis (e5 off %.3f)\n",
+                run.liver ? "liver_in_gelatin" : "gelatin", run.lambda, on.max * 1e3, off.max * 1e3, on.max_rcm * 1e3,
+                off.max_rcm * 1e3);
+    EXPECT_LT(on.max, 12e-3) << run.lambda << (run.liver ? " liver" : " gelatin");
+    EXPECT_GE(off.max, 5.0 * on.max) << run.lambda << (run.liver ? " liver" : " gelatin");
+    EXPECT_LE(on.max_rcm, off.max_rcm + 0.05e-3) << run.lambda << (run.liver ? " liver" : " gelatin");
+  }
 }
 
 }  // namespace

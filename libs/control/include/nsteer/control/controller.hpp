@@ -15,7 +15,8 @@
 //            which is exactly what has to give way. Without this, a needle whose base the arm had
 //            moved forward during the insertion stayed in the tissue with RETRACT stalled.)
 // e5 is dropped when disabled (params or Measurements::compensation); its gain is
-// lambda_force_remote_centre with ②, lambda_force otherwise. ė5_d uses the measured
+// lambda_force_remote_centre with ②, lambda_force otherwise; the pseudo-inverse's damping is
+// damping_remote_centre while ② and e5 are both active, pinv.damping otherwise. ė5_d uses the measured
 // lateral force when one is given, else the model's. e3 is dropped while the target is within
 // sigma_min_distance of the tip axis: σ is undefined on the axis and its Jacobian grows as 1/r.
 // e2 is dropped while the target is less than e2_min_z_t ahead: θ = atan2(r, z_t) is singular at
@@ -64,6 +65,13 @@ struct ControllerParams {
   // Characteristic speed of each input (m/s or rad/s), see above.
   std::array<double, kInputs> input_scale = {1e-3, 1e-3, 1e-4, 0.02, 0.02, 0.02, 2e-3, 1.0};
   PseudoInverseOptions pinv{.damping = 1e-5, .rank_tolerance = 1e-6, .absolute_tolerance = 1e-12};  // on J·S
+  // Damping while ② and e5 are both active (replaces pinv.damping then). Their rows are nearly
+  // dependent (the base's lateral force is relieved by moving the NID sideways, which moves its
+  // axis off the insertion point): at 1e-5 the solution grew to 10 rad/s, the velocity box scaled
+  // the whole twist, e5's achieved rate collapsed and the force ran away (38/s in gelatin, 26/s in
+  // liver, under 10 mm of lateral tissue motion; libs/control/README.md). 1e-4: stable to 100/s
+  // in both. Not used without e5: it loosens ②'s axis task (0.026 → 0.48 mm in the closed loop).
+  double damping_remote_centre = 1e-4;
   FiniteDifferenceSteps fd;
   LimiterParams limits;
   std::array<bool, kInputs> inputs_enabled = {true, true, true, true, true, true, true, true};
