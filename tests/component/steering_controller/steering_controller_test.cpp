@@ -640,6 +640,8 @@ TEST(SteeringControllerParams, OutOfRangeValuesNameTheKey) {
   EXPECT_NE(config_error("{lambda_sigma: -1}").find("lambda_sigma"), std::string::npos);
   EXPECT_NE(config_error("{lambda_force_remote_centre: 0}").find("lambda_force_remote_centre"), std::string::npos);
   EXPECT_EQ(load("{lambda_force_remote_centre: 25}").control.lambda_force_remote_centre, 25.0);
+  EXPECT_NE(config_error("{damping_remote_centre: -1}").find("damping_remote_centre"), std::string::npos);
+  EXPECT_EQ(load("{damping_remote_centre: 0.001}").control.damping_remote_centre, 0.001);
   EXPECT_NE(config_error("{limits: {max_roll_velocity_radps: 0}}").find("max_roll_velocity_radps"), std::string::npos);
   EXPECT_NE(config_error("{method: sideways}").find("method"), std::string::npos);
   EXPECT_NE(config_error("{wrench_max_age_s: .nan}").find("wrench_max_age_s"), std::string::npos);

@@ -330,7 +330,8 @@ TEST(MotionCompensation, RemoteCentreCompensatesWithItsOwnStifferGain) {
   // ① and ③ use. The default must lower the peak force in the closed loop (not only the rate
   // asked) to a fifth of the one without e5 (4.6× with the shared gain), and must not pull the
   // insertion point further off the NID axis than ② alone does (the bent needle starts 0.62 mm
-  // off it; at 40/s the stack diverged near t = 8.5 s: 186 mN, 3.0 mm).
+  // off it; at 40/s the stack diverged near t = 8.5 s: 186 mN, 3.0 mm, before damping_remote_centre:
+  // RemoteCentreDoesNotRunAwayWhenTheVelocityBoxBinds).
   ControllerParams p;
   p.method = Method::remote_centre;
   const BaseForce now = lateral_force_under_motion(p);

@@ -54,8 +54,9 @@ struct ControllerParams {
   double lambda_force = 20.0;     // 1/s, e5 gain with ① and ③ (closed-loop Case III: mean lateral force 12–22 mN at 20/s, 70–180 mN at 2/s)
   // 1/s, e5 gain with ②. ② keeps only the NID axis through the insertion point, so the NID tip
   // may follow the force; with ③ a stiffer e5 pulls the NID tip off the insertion point ③ holds.
-  // 30, not 40: at 38–40 the ② + e5 stack diverged under 10 mm of lateral tissue motion
-  // (libs/control/README.md, Case II).
+  // 30: at 38–40 the ② + e5 stack diverged under 10 mm of lateral tissue motion at damping 1e-5
+  // (now damping_remote_centre: none up to 100/s); in Case II ②'s max gets worse than at 30
+  // between 50 and 60/s (libs/control/README.md).
   double lambda_force_remote_centre = 30.0;
   double lambda_method = 5.0;     // 1/s, gain of the ② / ③ task (③ follows the moving insertion point)
   double e2_max_depth = 0.02;     // m, e2 dropped past this insertion depth
