@@ -70,9 +70,10 @@ struct ControllerParams {
   // dependent (the base's lateral force is relieved by moving the NID sideways, which moves its
   // axis off the insertion point): at 1e-5 the solution grew to 10 rad/s, the velocity box scaled
   // the whole twist, e5's achieved rate collapsed and the force ran away (38/s in gelatin, 26/s in
-  // liver, under 10 mm of lateral tissue motion; libs/control/README.md). 1e-4: stable to 100/s
-  // in both. Not used without e5: it loosens ②'s axis task (0.026 → 0.48 mm in the closed loop).
-  double damping_remote_centre = 1e-4;
+  // liver, under 10 mm of lateral tissue motion; libs/control/README.md). 2e-4: stable to 100/s
+  // in both (5e-5: liver 100/s ran away). Not used without e5: 1e-4 loosened ②'s axis task
+  // (0.026 → 0.48 mm in the closed loop).
+  double damping_remote_centre = 2e-4;
   FiniteDifferenceSteps fd;
   LimiterParams limits;
   std::array<bool, kInputs> inputs_enabled = {true, true, true, true, true, true, true, true};
