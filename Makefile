@@ -12,8 +12,13 @@ all: build
 deps:
 	@./deploy/install-deps.sh
 
+# Ninja when installed (deploy/install-deps.sh installs it): it schedules the ~430 build steps
+# across targets, where make waits for each library to finish before its users start. A build
+# folder keeps the generator it was configured with.
 configure: deps
-	@cmake -S . -B $(BUILD_DIR) -DCMAKE_BUILD_TYPE=Release $(CMAKE_FLAGS) > /dev/null
+	@gen="$$(sed -n 's/^CMAKE_GENERATOR:INTERNAL=//p' $(BUILD_DIR)/CMakeCache.txt 2>/dev/null)"; \
+	if [ -z "$$gen" ]; then if command -v ninja > /dev/null; then gen=Ninja; else gen="Unix Makefiles"; fi; fi; \
+	cmake -S . -B $(BUILD_DIR) -G "$$gen" -DCMAKE_BUILD_TYPE=Release $(CMAKE_FLAGS) > /dev/null
 
 build: configure
 	@cmake --build $(BUILD_DIR) -j$(JOBS)

@@ -38,7 +38,9 @@ endif()
 if(CMAKE_GENERATOR MATCHES "Makefiles")
   set(_build_command $(MAKE) nsteer_nid_driver)
 else()
-  set(_build_command ${CMAKE_COMMAND} --build ${_rpi_dir} --target nsteer_nid_driver)
+  # Ninja has no job server: one job, beside the outer build's -jN, instead of ninja's default
+  # nproc + 2. Its ~40 files start with the outer build and end long before it.
+  set(_build_command ${CMAKE_COMMAND} --build ${_rpi_dir} --target nsteer_nid_driver -j 1)
 endif()
 ExternalProject_Add(rpi_arm64
   SOURCE_DIR ${CMAKE_SOURCE_DIR}

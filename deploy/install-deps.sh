@@ -6,6 +6,7 @@ set -euo pipefail
 packages=(
   # toolchain
   g++ cmake make pkg-config git
+  ninja-build  # build tool, preferred by the Makefile when installed
   mold  # linker, several times faster than GNU ld (used when installed: CMakeLists.txt)
   # DDS: Fast DDS 2.9 and its generator (fastddsgen 2.3 needs a JRE), CLI tools, docs
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools default-jre-headless
