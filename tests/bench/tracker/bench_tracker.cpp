@@ -109,32 +109,7 @@ BENCHMARK(BM_RenderFrameLiverOutOfPlane)->Unit(benchmark::kMicrosecond);
 
 // The frames are replayed in order; at the end of the sequence the tracker is re-initialised
 // (outside the timing) so every pass tracks the same 91 frames.
-void BM_TrackFrame(benchmark::State& state) {
-  const Sequence& s = sequence();
-  TargetTracker tracker{TrackerConfig{}};
-  std::size_t k = 0, reported = 0, frames = 0;
-  double error_sum = 0.0;
-  for (auto _ : state) {
-    if (k == 0) {
-      state.PauseTiming();
-      tracker.initialise({s.truth_px[0], kRadius / s.cfg.geometry.spacing_u});
-      state.ResumeTiming();
-    }
-    const TrackResult& r = tracker.track(s.frames[k], s.cfg.geometry);
-    ++frames;
-    if (r.valid) error_sum += s.error_mm(r.center_px, k), ++reported;
-    k = (k + 1) % s.frames.size();
-  }
-  report(state, error_sum, reported, frames);
-}
-BENCHMARK(BM_TrackFrame)->Unit(benchmark::kMicrosecond);
-
-// The liver settings (TrackerConfig::liver()) on the same scenes in liver; arg 0 turns their
-// edge_outside_darker off (the liver settings before it), arg 1 is TrackerConfig::liver().
-void BM_TrackFrameLiver(benchmark::State& state) {
-  static const Sequence s(TissueAppearance::liver());
-  TrackerConfig config = TrackerConfig::liver();
-  config.edge_outside_darker = state.range(0) != 0;
+void track_frames(benchmark::State& state, const Sequence& s, const TrackerConfig& config) {
   TargetTracker tracker{config};
   std::size_t k = 0, reported = 0, frames = 0;
   double error_sum = 0.0;
@@ -150,6 +125,18 @@ void BM_TrackFrameLiver(benchmark::State& state) {
     k = (k + 1) % s.frames.size();
   }
   report(state, error_sum, reported, frames);
+}
+
+void BM_TrackFrame(benchmark::State& state) { track_frames(state, sequence(), TrackerConfig{}); }
+BENCHMARK(BM_TrackFrame)->Unit(benchmark::kMicrosecond);
+
+// The liver settings (TrackerConfig::liver()) on the same scenes in liver; arg 0 turns their
+// edge_outside_darker off (the liver settings before it), arg 1 is TrackerConfig::liver().
+void BM_TrackFrameLiver(benchmark::State& state) {
+  static const Sequence s(TissueAppearance::liver());
+  TrackerConfig config = TrackerConfig::liver();
+  config.edge_outside_darker = state.range(0) != 0;
+  track_frames(state, s, config);
 }
 BENCHMARK(BM_TrackFrameLiver)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
