@@ -176,11 +176,13 @@ CircleFit TargetTracker::star(const cv::Mat& image, const ImageGeometry& g, cons
     const int j_hi = std::min({j_hi_band, valid - w, needle_at - w});
     if (needle_at < n && needle_at - w <= j_lo) ++rays_masked_;
     if (j_hi <= j_lo) continue;  // the band leaves the image or the needle covers it
+    // Mean of the profile on [k, k + w).
+    auto window_mean = [&](int k) {
+      const auto ku = static_cast<std::size_t>(k);
+      return (cumsum_[ku + static_cast<std::size_t>(w)] - cumsum_[ku]) * inv_w;
+    };
     auto step_at = [&](int j) {
-      const auto ju = static_cast<std::size_t>(j), wu = static_cast<std::size_t>(w);
-      const double inside = (cumsum_[ju] - cumsum_[ju - wu]) * inv_w;
-      const double outside = (cumsum_[ju + wu] - cumsum_[ju]) * inv_w;
-      const double s = sign * (inside - outside);
+      const double s = sign * (window_mean(j - w) - window_mean(j));
       return config_.polarity == Polarity::any ? std::abs(s) : s;
     };
     // Outside darker (edge_outside_darker): beyond_[k] = max over k' >= k of the window mean on
@@ -190,7 +192,7 @@ CircleFit TargetTracker::star(const cv::Mat& image, const ImageGeometry& g, cons
       beyond_.assign(static_cast<std::size_t>(k_last) + 2, -1e30);
       for (int k = k_last; k >= 0; --k) {
         const auto ku = static_cast<std::size_t>(k);
-        beyond_[ku] = std::max(sign * (cumsum_[ku + static_cast<std::size_t>(w)] - cumsum_[ku]) * inv_w, beyond_[ku + 1]);
+        beyond_[ku] = std::max(sign * window_mean(k), beyond_[ku + 1]);
       }
     }
     int best_j = -1;
@@ -200,9 +202,8 @@ CircleFit TargetTracker::star(const cv::Mat& image, const ImageGeometry& g, cons
       const double score = s * prior_weight_[static_cast<std::size_t>(j)];
       if (score <= best_score) continue;
       if (check_outside) {
-        const auto ju = static_cast<std::size_t>(j);
-        const double inside = sign * (cumsum_[ju] - cumsum_[ju - static_cast<std::size_t>(w)]) * inv_w;
-        const std::size_t from = std::min(ju + static_cast<std::size_t>(w), beyond_.size() - 1);  // last: nothing beyond
+        const double inside = sign * window_mean(j - w);
+        const std::size_t from = std::min(static_cast<std::size_t>(j + w), beyond_.size() - 1);  // last: nothing beyond
         if (beyond_[from] >= inside) continue;  // a dip before something brighter
       }
       best_score = score, best = s, best_j = j;
