@@ -18,7 +18,8 @@ add_custom_command(
   VERBATIM)
 
 nsteer_add_component(console
-  SOURCES src/console_node.cpp src/console_model.cpp src/command_gate.cpp src/http_server.cpp ${console_web_cpp}
+  SOURCES src/console_node.cpp src/console_model.cpp src/command_gate.cpp src/http_server.cpp src/page.cpp
+          ${console_web_cpp}
   MAIN src/main.cpp
   DEPS PkgConfig::CPP_HTTPLIB nlohmann_json::nlohmann_json opencv_core opencv_imgcodecs Threads::Threads)
 # Generated file: no -Werror on its (huge) initialisers.

@@ -9,6 +9,8 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <filesystem>
+#include <fstream>
 #include <functional>
 #include <future>
 #include <thread>
@@ -17,6 +19,7 @@
 #include <httplib.h>
 #include <nlohmann/json.hpp>
 
+#include <nsteer/console/page.hpp>
 #include <nsteer/msgs/types.hpp>
 #include <nsteer/runtime/sim_executor.hpp>
 
@@ -95,6 +98,129 @@ TEST(ConsoleHttp, ServesThePageAndTheState) {
   EXPECT_EQ(rig.get("/api/events?since=-1"), 400);
   EXPECT_EQ(rig.get("/api/events?since=1e3"), 400);
   EXPECT_EQ(rig.get("/api/state?client=%3Cscript%3E"), 400);
+}
+
+// What a page's inline frame carries: the bytes after "data:image/jpeg;base64," up to the quote.
+std::string inline_frame(const std::string& page) {
+  const std::string prefix = "src=\"data:image/jpeg;base64,";
+  const auto at = page.find(prefix);
+  if (at == std::string::npos) return {};
+  const auto begin = at + prefix.size();
+  return page.substr(begin, page.find('"', begin) - begin);
+}
+
+std::string decode_base64(const std::string& text) {
+  std::string out;
+  std::uint32_t bits = 0;
+  int count = 0;
+  for (const char c : text) {
+    if (c == '=') break;
+    const auto v = std::string_view("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/").find(c);
+    if (v == std::string_view::npos) return "not base64";
+    bits = (bits << 6) | static_cast<std::uint32_t>(v);
+    if ((count += 6) >= 8) out.push_back(static_cast<char>((bits >> (count -= 8)) & 0xFF));
+  }
+  return out;
+}
+
+TEST(ConsolePage, FillTemplateReplacesEveryPlaceholderAndNamesAMissingOne) {
+  EXPECT_EQ(fill_template("a {{x}} b {{y}}{{x}}", {{"x", "1"}, {"y", "{{x}}"}}), "a 1 b {{x}}1")
+      << "values are not scanned again";
+  EXPECT_EQ(fill_template("no placeholders { } }}", {}), "no placeholders { } }}");
+  try {
+    fill_template("<p>{{known}} {{unknown}}</p>", {{"known", "k"}});
+    ADD_FAILURE() << "no error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("{{unknown}}"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(fill_template("<p>{{open</p>", {}), std::invalid_argument);
+}
+
+TEST(ConsolePage, Base64IsRfc4648AndNoncesDiffer) {
+  // RFC 4648 section 10's test vectors, and bytes with the high bit set.
+  const std::pair<const char*, const char*> vectors[] = {{"", ""},         {"f", "Zg=="},         {"fo", "Zm8="},
+                                                         {"foo", "Zm9v"},  {"foob", "Zm9vYg=="}, {"fooba", "Zm9vYmE="},
+                                                         {"foobar", "Zm9vYmFy"}};
+  for (const auto& [plain, encoded] : vectors) EXPECT_EQ(base64(plain), encoded) << plain;
+  EXPECT_EQ(base64(std::string("\xFF\xD8\xFF\x00", 4)), "/9j/AA==");
+  const std::string a = csp_nonce();
+  const std::string b = csp_nonce();
+  EXPECT_EQ(a.size(), 24u) << "128 bits";
+  EXPECT_NE(a, b);
+}
+
+// GET / is the page filled in: the stylesheet inline under a nonce that this response's policy
+// (its only one) names, no placeholder left; before the first frame the <img> asks /api/image,
+// after it the newest frame is inline with its seq.
+TEST(ConsoleHttp, PageCarriesItsStylesheetAndTheNewestFrame) {
+  Rig rig(ConsoleNode::Params{});
+  auto before = rig.client->Get("/");
+  ASSERT_TRUE(before);
+  ASSERT_EQ(before->status, 200);
+  EXPECT_EQ(before->body.find("{{"), std::string::npos);
+  EXPECT_EQ(before->body.find("href=\"/console.css\""), std::string::npos) << "the stylesheet is inline";
+  auto css = rig.client->Get("/console.css");
+  ASSERT_TRUE(css);
+  ASSERT_GT(css->body.size(), 100u);
+  EXPECT_NE(before->body.find(css->body), std::string::npos) << "console.css, whole, is in the page";
+  const auto nonce_at = before->body.find("<style nonce=\"");
+  ASSERT_NE(nonce_at, std::string::npos);
+  const std::string nonce = before->body.substr(nonce_at + 14, before->body.find('"', nonce_at + 14) - nonce_at - 14);
+  EXPECT_EQ(nonce.size(), 24u);
+  EXPECT_EQ(before->get_header_value_count("Content-Security-Policy"), 1u);
+  const std::string policy = before->get_header_value("Content-Security-Policy");
+  EXPECT_NE(policy.find("style-src 'self' 'nonce-" + nonce + "'"), std::string::npos) << policy;
+  EXPECT_NE(policy.find("script-src 'self';"), std::string::npos) << "still no inline script: " << policy;
+  EXPECT_NE(before->body.find("src=\"/api/image\" data-seq=\"\""), std::string::npos) << "no frame yet";
+  auto again = rig.client->Get("/");
+  ASSERT_TRUE(again);
+  EXPECT_EQ(again->body.find(nonce), std::string::npos) << "a nonce of its own per response";
+  auto state = rig.client->Get("/api/state");
+  ASSERT_TRUE(state);
+  EXPECT_EQ(state->get_header_value("Content-Security-Policy").find("nonce"), std::string::npos)
+      << "other responses allow no inline stylesheet";
+
+  auto& probe = rig.sim.make_context({"imager", "test", "", "test"});
+  auto out = probe.writer<nsteer::imaging::UsImage>("imaging/us_image", runtime::Qos::image);
+  nsteer::imaging::UsImage m;
+  m.width(64);
+  m.height(48);
+  m.encoding(nsteer::imaging::PixelEncoding::ENCODING_MONO8);
+  m.data(std::vector<std::uint8_t>(64 * 48, 128));
+  out.write(m);
+  out.write(m);
+  rig.sim.run_for(100 * kMs);
+  auto after = rig.client->Get("/");
+  ASSERT_TRUE(after);
+  ASSERT_EQ(after->status, 200);
+  const std::string jpeg = decode_base64(inline_frame(after->body));
+  auto image = rig.client->Get("/api/image");
+  ASSERT_TRUE(image);
+  EXPECT_EQ(jpeg, image->body) << "the frame /api/image serves, byte for byte";
+  EXPECT_NE(after->body.find("data-seq=\"" + image->get_header_value("X-Image-Seq") + "\""), std::string::npos);
+}
+
+// A web_root page with a placeholder this server does not fill: 500 naming it, and serving goes on.
+TEST(ConsoleHttp, WebRootPageWithAnUnknownPlaceholderIsA500NamingIt) {
+  const auto dir = std::filesystem::temp_directory_path() / ("nsteer_console_web_root_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "index.html") << "<p>{{no_such_value}}</p>";
+  std::ofstream(dir / "console.css") << "p {}";
+  ConsoleNode::Params p;
+  p.web_root = dir.string();
+  Rig rig(p);
+  auto page = rig.client->Get("/");
+  ASSERT_TRUE(page);
+  EXPECT_EQ(page->status, 500);
+  EXPECT_NE(page->body.find("{{no_such_value}}"), std::string::npos) << page->body;
+  EXPECT_EQ(rig.get("/console.css"), 200);
+  std::filesystem::remove(dir / "console.css");
+  auto no_css = rig.client->Get("/");
+  ASSERT_TRUE(no_css);
+  EXPECT_EQ(no_css->status, 404);
+  EXPECT_NE(no_css->body.find("console.css"), std::string::npos) << no_css->body;
+  EXPECT_EQ(rig.get("/api/state"), 200);
+  std::filesystem::remove_all(dir);
 }
 
 TEST(ConsoleHttp, ImageIsServedAsJpegOfTheLatestFrame) {

@@ -15,6 +15,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include <nsteer/console/page.hpp>
 #include <nsteer/console/web_assets.hpp>
 
 namespace nsteer::console {
@@ -45,6 +46,14 @@ void send_error(httplib::Response& res, int status, const std::string& message) 
 bool valid_client_id(const std::string& id) {
   return !id.empty() && id.size() <= kMaxClientIdLength &&
          std::all_of(id.begin(), id.end(), [](unsigned char c) { return std::isalnum(c) || c == '-' || c == '_'; });
+}
+
+// No inline script, no style attributes; an inline stylesheet only with this response's nonce
+// (the page's, page.hpp; empty: none).
+std::string content_security_policy(const std::string& style_nonce) {
+  std::string style = "style-src 'self'";
+  if (!style_nonce.empty()) style += " 'nonce-" + style_nonce + "'";
+  return "default-src 'self'; img-src 'self' blob: data:; " + style + "; script-src 'self'; frame-ancestors 'none'";
 }
 
 std::string remote_of(const httplib::Request& req) { return req.remote_addr + ":" + std::to_string(req.remote_port); }
@@ -84,8 +93,7 @@ HttpServer::HttpServer(HttpOptions options, SharedSnapshot& snapshot, CommandGat
       {"Cache-Control", "no-store"},
       {"X-Content-Type-Options", "nosniff"},
       {"X-Frame-Options", "DENY"},  // no clickjacking of START / STOP
-      {"Content-Security-Policy",
-       "default-src 'self'; img-src 'self' blob: data:; style-src 'self'; script-src 'self'; frame-ancestors 'none'"},
+      {"Content-Security-Policy", content_security_policy("")},
       {"Referrer-Policy", "no-referrer"},
   });
   // No response compression at all (the page's files are compressed per request too): the
@@ -103,18 +111,35 @@ HttpServer::HttpServer(HttpOptions options, SharedSnapshot& snapshot, CommandGat
   });
 
   for (const auto& asset : web_assets()) {
+    if (asset.path == "/") continue;  // the page itself: below
     svr.Get(std::string(asset.path), [this, &asset](const httplib::Request&, httplib::Response& res) {
-      if (options_.web_root.empty()) {
-        res.set_content(asset.body.data(), asset.body.size(), std::string(asset.content_type).c_str());
-        return;
-      }
-      std::ifstream in(options_.web_root + "/" + std::string(asset.file), std::ios::binary);
-      if (!in) return send_error(res, 404, "not in web_root: " + std::string(asset.file));
-      std::ostringstream text;
-      text << in.rdbuf();
-      res.set_content(text.str(), std::string(asset.content_type).c_str());
+      const auto text = asset_text(asset.file);
+      if (!text) return send_error(res, 404, "not in web_root: " + std::string(asset.file));
+      res.set_content(*text, std::string(asset.content_type).c_str());
     });
   }
+  // The page: index.html filled in (page.hpp) with the stylesheet, under a nonce of its own that
+  // this response's policy names, and the newest frame as a data: URL with its seq; before the
+  // first frame, the <img> asks /api/image (404) and the script takes over.
+  svr.Get("/", [this](const httplib::Request&, httplib::Response& res) {
+    const auto html = asset_text("index.html");
+    const auto css = asset_text("console.css");
+    if (!html || !css) return send_error(res, 404, std::string("not in web_root: ") + (html ? "console.css" : "index.html"));
+    const Snapshot s = snapshot_.get();
+    const auto data = s.frame ? jpeg(s.frame) : nullptr;
+    const std::string nonce = csp_nonce();
+    try {
+      const std::string page = fill_template(*html, {{"style_nonce", nonce},
+                                                     {"console_css", *css},
+                                                     {"first_frame_src", data ? "data:image/jpeg;base64," + base64(*data) : "/api/image"},
+                                                     {"first_frame_seq", data ? std::to_string(s.frame->seq) : ""}});
+      res.headers.erase("Content-Security-Policy");  // the default one has no nonce
+      res.set_header("Content-Security-Policy", content_security_policy(nonce));
+      res.set_content(page, "text/html; charset=utf-8");
+    } catch (const std::invalid_argument& e) {
+      send_error(res, 500, e.what());  // a web_root page that does not fit this server
+    }
+  });
 
   // The viewer's id (?client=, else its address) when it may be served; otherwise the refusal
   // (400 for a malformed id, 503 past max_clients) is already in `res`.
@@ -308,6 +333,19 @@ std::size_t HttpServer::clients() const {
   std::lock_guard lock(clients_mutex_);
   return static_cast<std::size_t>(
       std::count_if(clients_.begin(), clients_.end(), [&](const auto& kv) { return now - kv.second <= kClientTimeout; }));
+}
+
+std::optional<std::string> HttpServer::asset_text(std::string_view file) const {
+  if (options_.web_root.empty()) {
+    for (const auto& asset : web_assets())
+      if (asset.file == file) return std::string(asset.body);
+    return std::nullopt;
+  }
+  std::ifstream in(options_.web_root + "/" + std::string(file), std::ios::binary);
+  if (!in) return std::nullopt;
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
 }
 
 std::shared_ptr<const std::string> HttpServer::jpeg(const std::shared_ptr<const Frame>& frame) {

@@ -4,7 +4,10 @@
 // Every text from the network goes through textContent, never innerHTML.
 'use strict';
 
-(() => {
+// Everything below starts after the page's first paint (which has the newest frame, inline in
+// the page): on a machine short of CPU each of this script's tasks can take hundreds of ms, and
+// run before that paint they delayed it (README.md, "The first live frame").
+const startConsole = () => {
   const POLL_MS = 50;
   const SLOW_RENDER_MS = 200;  // plots and the health table: 5 Hz is plenty and keeps the page light
   const LINK_TIMEOUT_MS = 1000;
@@ -15,8 +18,9 @@
   const stats = { stateHz: 0, imageHz: 0, states: 0, frames: 0, phase: null, lastStateAt: 0, tokenRequired: false,
     fetchMs: 0, renderMs: 0, overlaySame: 0, overlayDiffer: 0, overlayNone: 0 };
   window.nsteerStats = stats;
-  // When (ms after navigation started) this script ran and the first frame was drawn: how much
-  // of the time to the first frame is the browser's own (loading the page) and how much the console's.
+  // When (ms after navigation started) this script started its work (after the first paint) and
+  // the first frame was drawn: how much of the time to the first frame is the browser's own
+  // (loading the page) and how much the console's.
   stats.scriptMs = performance.now();
   stats.firstFrameMs = null;
   // The first frame's way, ms after navigation start: request sent, headers in, body in, decoded.
@@ -149,16 +153,19 @@
     drawImage();
   }
 
-  // The first frame comes with the page (its <img>, requested with the page's files and shown
-  // by the browser before this script runs): drawn on the canvas as soon as both are there,
-  // without a request of its own. Its seq is not known (an <img> has no response headers), so
-  // it is shown without an overlay until the first state names a frame, which then replaces it.
+  // The first frame comes with the page (its <img>, inline in the page's response with its seq
+  // in data-seq, shown by the browser before this script runs): drawn on the canvas as soon as
+  // both are there, without a request of its own, with the overlay of that seq once a state has
+  // brought it. Should the <img> have been /api/image instead (no frame when the page was
+  // served, or a page without the seq), it shows without an overlay until the first state names
+  // a frame, which then replaces it.
   let firstFrameWaiting = true;
   async function showFirstFrame() {
     const img = $('first-frame');
     if (!firstFrameWaiting || !img.complete || img.naturalWidth === 0) return;
     firstFrameWaiting = false;
-    const way = { seq: null, source: 'img', loadedMs: performance.now() };
+    const seq = /^\d+$/.test(img.dataset.seq || '') ? Number(img.dataset.seq) : null;
+    const way = { seq, source: 'img', loadedMs: performance.now() };
     const rt = performance.getEntriesByName(img.src)[0];  // its request, as for a fetch
     if (rt) Object.assign(way, { fetchMs: rt.startTime, headersMs: rt.responseStart, bodyMs: rt.responseEnd });
     try {
@@ -168,6 +175,7 @@
         b.close();  // a fetched frame was first
       } else {
         bitmap = b;
+        if (seq !== null) shownImageSeq = seq;
         drawnKey = '';  // the canvas may show "no frame" under the same key (seq -1)
         stats.frames++;
         frameTimes.push(performance.now());
@@ -496,4 +504,14 @@
   if ($('first-frame').complete && $('first-frame').naturalWidth === 0) firstFrameFailed();  // failed before this script ran
   else showFirstFrame();
   openStream();
-})();
+};
+{
+  let started = false;
+  const start = () => {
+    if (started) return;
+    started = true;
+    startConsole();
+  };
+  requestAnimationFrame(() => setTimeout(start, 0));  // after the next frame is painted
+  setTimeout(start, 200);  // a page opened in the background paints no frames
+}

@@ -79,7 +79,8 @@ const step = (what) => console.error('STEP ' + ((Date.now() - started) / 1000).t
     const rel = (t) => (navBase === null ? null : Math.round((t - navBase) * 10000) / 10);
     cdp.on('Network.requestWillBeSent', (e) => {
       if (navBase === null && e.type === 'Document') navBase = e.timestamp;
-      if (net.size < 40) net.set(e.requestId, { url: e.request.url.replace(/^https?:\/\/[^/]+/, ''), sent: rel(e.timestamp) });
+      const u = e.request.url.startsWith('data:') ? e.request.url.slice(0, 22) + '... (' + e.request.url.length + ' chars)' : e.request.url.replace(/^https?:\/\/[^/]+/, '');
+      if (net.size < 40) net.set(e.requestId, { url: u, sent: rel(e.timestamp) });
     });
     cdp.on('Network.responseReceived', (e) => {
       const r = net.get(e.requestId);
@@ -106,6 +107,21 @@ const step = (what) => console.error('STEP ' + ((Date.now() - started) / 1000).t
         }).observe({ type: 'longtask', buffered: true });
       } catch (e) { /* not supported */ }
     });
+    // NSTEER_CONSOLE_TRACE=FILE: chromium's own trace (every process, every thread; wall and
+    // thread-CPU time of each task) from the navigation until the live frame, for
+    // chrome://tracing or Perfetto; off by default.
+    const traceFile = process.env.NSTEER_CONSOLE_TRACE;
+    if (traceFile) {
+      await cdp.send('Tracing.start', {
+        transferMode: 'ReturnAsStream',
+        traceConfig: {
+          recordMode: 'recordUntilFull',
+          includedCategories: ['toplevel', 'devtools.timeline', 'disabled-by-default-devtools.timeline', 'loading',
+            'navigation', 'blink', 'blink.user_timing', 'v8', 'v8.execute', 'cc', 'renderer.scheduler', 'browser',
+            'startup', 'ipc', 'mojom', 'net', 'netlog', 'content', 'disabled-by-default-toplevel.flow'],
+        },
+      });
+    }
     const t0 = Date.now();
     await page.goto(url, { waitUntil: 'domcontentloaded' });
     // Polled with a plain evaluate. Either that or waitForFunction injects playwright's script
@@ -122,9 +138,23 @@ const step = (what) => console.error('STEP ' + ((Date.now() - started) / 1000).t
     // The live frame: from the navigation request to the page showing the frame, i.e. the next
     // animation frame after it was drawn (the page's clock, performance.timeOrigin + ms, is this
     // machine's wall clock as Date.now()).
+    // A frame on the canvas is on screen at the earliest at the page's first contentful paint
+    // (the paint timing's presentation time): the animation frame after the drawing can come a
+    // pipeline's time before it on a starved machine (one run: 1160 ms, first contentful paint
+    // 1428 ms), so the later of the two is taken. The <img>'s Element Timing is its paint already.
+    let fcp = null;
+    for (const until = Date.now() + 5000; fcp === null && Date.now() < until;) {
+      fcp = await page.evaluate(() => {
+        const e = performance.getEntriesByName('first-contentful-paint')[0];
+        return e ? e.startTime : null;
+      });
+      if (fcp === null) await sleep(50);
+    }
+    const shownMs = first.firstFrameShownBy === 'canvas' && fcp !== null ? Math.max(first.firstFrameShownMs, fcp) : first.firstFrameShownMs;
     const origin = await page.evaluate(() => performance.timeOrigin);
     result.navigation_start_ms = origin - t0;
-    result.live_frame_ms = origin + first.firstFrameShownMs - t0;
+    result.live_frame_ms = origin + shownMs - t0;
+    result.page_first_contentful_paint_ms = fcp;
     result.page_first_frame_shown_ms = first.firstFrameShownMs;
     result.page_first_frame_shown_by = first.firstFrameShownBy;  // 'img' (the page's <img>, Element Timing) or 'canvas'
     result.page_script_ms = first.scriptMs;  // after navigation start: the page's script ran
@@ -135,6 +165,21 @@ const step = (what) => console.error('STEP ' + ((Date.now() - started) / 1000).t
     result.page_long_tasks = await page.evaluate(() => window.nsteerLongTasks);
     result.page_paints = await page.evaluate(() => performance.getEntriesByType('paint').map((e) => [e.name, Math.round(e.startTime)]));
     await cdp.send('Network.disable');
+    if (traceFile) {
+      const complete = new Promise((resolve) => cdp.once('Tracing.tracingComplete', resolve));
+      await cdp.send('Tracing.end');
+      const { stream } = await complete;
+      const chunks = [];
+      for (;;) {
+        const r = await cdp.send('IO.read', { handle: stream, size: 1 << 20 });
+        chunks.push(r.base64Encoded ? Buffer.from(r.data, 'base64') : Buffer.from(r.data));
+        if (r.eof) break;
+      }
+      await cdp.send('IO.close', { handle: stream });
+      fs.writeFileSync(traceFile, Buffer.concat(chunks));
+      result.trace_file = traceFile;
+      result.trace_origin_ms = t0;
+    }
     step('live frame on the page');
     const streamStart = Date.now();
     const s0 = await stats();

@@ -22,6 +22,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -112,6 +113,9 @@ TEST(ConsoleSim, PageOnTheSimulatedSystemOverDds) {
   launch.set("recorder", "output", YAML::Node((dir / "run" / "recording.mcap").string()));
   launch.set("console", "port", YAML::Load("0"));  // a free one, read from its event
   launch.set("console", "token", YAML::Node(std::string(kToken)));
+  // NSTEER_CONSOLE_WEB_ROOT=DIR: the page from DIR (the console's web_root), to measure another
+  // version of it against the same system.
+  if (const char* web_root = std::getenv("NSTEER_CONSOLE_WEB_ROOT")) launch.set("console", "web_root", YAML::Node(std::string(web_root)));
   const fs::path file = dir / "sim_gelatin_console.yaml";
   launch.write(file);
 
@@ -202,8 +206,10 @@ TEST(ConsoleSim, PageOnTheSimulatedSystemOverDds) {
               "noticed it %.0f ms after the request\n",
               r["navigation_start_ms"].get<double>(), r["page_script_ms"].get<double>(),
               r["page_first_frame_ms"].get<double>(), r["page_first_frame_shown_ms"].get<double>(),
-              r["page_first_frame_shown_by"] == "img" ? "the page's <img>, its paint time by Element Timing"
-                                                       : "the canvas, the next animation frame after drawing",
+              r["page_first_frame_shown_by"] == "img"
+                  ? "the page's <img>, its paint time by Element Timing"
+                  : "the canvas, the next animation frame after drawing; the live frame is the later of it and the "
+                    "first contentful paint",
               r["harness_saw_frame_ms"].get<double>());
   EXPECT_LT(r["live_frame_ms"].get<double>(), 15000.0);
   EXPECT_GT(r["image_mean"].get<double>(), 5.0) << "the canvas shows the frame, not black";

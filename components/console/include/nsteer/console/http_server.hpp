@@ -4,7 +4,8 @@
 // the node drains on its timer.
 //
 // Endpoints (README.md has the JSON):
-//   GET  /, /console.js, /console.css   the page (embedded at build time, or from web_root)
+//   GET  /, /console.js, /console.css   the page (embedded at build time, or from web_root); /
+//                                       with its stylesheet and the newest frame inline (page.hpp)
 //   GET  /api/state?client=ID           state document; 503 past max_clients distinct viewers
 //   GET  /api/stream?client=ID          the same documents pushed as Server-Sent Events, one per
 //                                       snapshot (what the page uses); 503 past max_clients viewers
@@ -24,7 +25,9 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
+#include <string_view>
 #include <thread>
 #include <vector>
 
@@ -117,6 +120,7 @@ class HttpServer {
  private:
   bool admit_client(const std::string& id);  // false past max_clients
   std::shared_ptr<const std::string> jpeg(const std::shared_ptr<const Frame>& frame);
+  std::optional<std::string> asset_text(std::string_view file) const;  // embedded, or web_root's; nullopt: none
 
   HttpOptions options_;
   SharedSnapshot& snapshot_;
