@@ -11,8 +11,13 @@ add_dependencies(security_bad_input_test nsteer nsteer_robot_driver nsteer_healt
 # identity each) with `security: {dir: ...}`: the secure simulated system completes one short
 # insertion (as sim_launch_test); 22-26 s here, 10 of 10 runs passed. The 14-process
 # sim_gelatin.yaml with an identity per process does not work: some PKI-DH handshakes never
-# complete (deploy/README.md, "DDS Security"; bench_secure_discovery measures it).
+# complete (deploy/README.md, "DDS Security"; bench_secure_discovery measures it). Even with
+# five participants one handshake now and then stalls for good (once in a clean-clone CI run:
+# em_tracker and ft_sensor never got sim/truth): the test stops a start whose runner has not
+# sent START 30 s after the launch started, prints the nodes it still waited for, and starts
+# again, at most 3 starts. TIMEOUT: two stuck starts (30 s + up to 10 s to stop each) and a
+# full run (100 s at most) = 180 s, plus the certificates and margin.
 nsteer_add_test(secure_sim_launch_test SOURCES secure_sim_launch_test.cpp DEPS nsteer::test_support yaml-cpp
-  LABELS security integration TIMEOUT 150 RUN_SERIAL)
+  LABELS security integration TIMEOUT 210 RUN_SERIAL)
 # Every process of the file has several components: `nsteer launch` runs each as `nsteer run`.
 add_dependencies(secure_sim_launch_test nsteer)

@@ -4,8 +4,22 @@
 // access-controlled, started by `nsteer launch`. The same short insertion as sim_launch_test
 // (target 25 mm deep, 4 mm/s, START after 3 s) must end the launch by itself with the targeting
 // error: the permissions make-certs.sh writes let every process publish what its nodes publish.
+// Now and then a Fast DDS 2.9 PKI-DH handshake between two participants never completes
+// (deploy/README.md, "DDS Security"): nodes of those processes wait for inputs for good and the
+// runner keeps printing "waiting for X, Y to report ok before START". Such a start is noticed
+// when the runner has not sent START kStuckAfter after the launch started (a normal secure
+// start sends it a few seconds in), stopped and started again, at most kMaxStarts starts in
+// all. Anything else (a launch that ends before START, no waiting line, a wrong exit, no
+// REACHED, a bad recording) fails at once.
+#include <chrono>
+#include <cstdio>
 #include <filesystem>
+#include <memory>
+#include <optional>
 #include <regex>
+#include <string>
+#include <thread>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <yaml-cpp/yaml.h>
@@ -20,6 +34,29 @@ namespace {
 
 using namespace std::chrono_literals;
 namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+constexpr int kStuckAfterS = 30;  // no START by then: a stuck handshake (CMakeLists.txt: the TIMEOUT)
+constexpr auto kStuckAfter = std::chrono::seconds(kStuckAfterS);
+constexpr int kMaxStarts = 3;
+constexpr auto kRunLimit = 100s;  // one start, from the launch to its end by itself
+constexpr auto kStopGrace = 10s;  // the launcher's own --grace 5 for its processes, then SIGKILL
+
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+std::string output(const ChildProcess& p) { return p.out() + p.err(); }
+
+// The nodes named in the runner's last "waiting for X, Y to report ok before START"; empty
+// when it printed none.
+std::string last_awaited(const std::string& out) {
+  static const std::regex line(R"(waiting for (.+) to report ok before START)");
+  std::string last;
+  for (auto it = std::sregex_iterator(out.begin(), out.end(), line); it != std::sregex_iterator(); ++it)
+    last = (*it)[1];
+  return last;
+}
 
 TEST(SecureSimLaunch, OneShortInsertionWithDdsSecurityEndsWithTheTargetingError) {
   TempCerts certs("sim", "devices imaging cell operator nsteer");
@@ -38,22 +75,63 @@ TEST(SecureSimLaunch, OneShortInsertionWithDdsSecurityEndsWithTheTargetingError)
   const fs::path file = dir / "sim_gelatin_secure_test.yaml";
   launch.write(file);
 
-  const auto start = std::chrono::steady_clock::now();
-  ChildProcess launcher(bin_path("nsteer"), {"launch", file.string(), "--grace", "5"});
-  const auto code = launcher.wait_for_exit(100s);
-  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  const std::string out = launcher.out() + launcher.err();
+  const auto test_start = Clock::now();
+  std::unique_ptr<ChildProcess> launcher;
+  std::optional<int> code;
+  double wall_s = 0.0;
+  int start = 0;
+  while (true) {
+    ++start;
+    fs::remove_all(dir / "run");  // an earlier start's recording must not count
+    const auto t0 = Clock::now();
+    launcher = std::make_unique<ChildProcess>(
+        bin_path("nsteer"), std::vector<std::string>{"launch", file.string(), "--grace", "5"});
+    // START sent, the launch ended (a failure: it must not end before START), or kStuckAfter.
+    bool start_sent = false;
+    bool ended = false;
+    while (!start_sent && !ended && Clock::now() - t0 < kStuckAfter) {
+      std::this_thread::sleep_for(100ms);
+      start_sent = output(*launcher).find("START sent") != std::string::npos;
+      ended = !start_sent && !launcher->running();
+    }
+    if (start_sent) {
+      std::printf("start %d: every required node ok, START sent %.1f s after the launch started\n", start,
+                  seconds_since(t0));
+      code = launcher->wait_for_exit(
+          std::chrono::duration_cast<std::chrono::milliseconds>(kRunLimit - (Clock::now() - t0)));
+      wall_s = seconds_since(t0);
+      break;
+    }
+    const std::string out = output(*launcher);
+    ASSERT_FALSE(ended) << "start " << start << ": the secure launch ended before START\n" << out;
+    const std::string awaited = last_awaited(out);
+    ASSERT_FALSE(awaited.empty()) << "start " << start
+                                  << ": no START and no \"waiting for ... to report ok\" " << kStuckAfterS
+                                  << " s after the launch started\n"
+                                  << out;
+    std::printf("start %d: %s never reported ok after %d s: stuck handshake?%s\n", start, awaited.c_str(),
+                kStuckAfterS, start < kMaxStarts ? " Stopping it and starting again." : "");
+    std::fflush(stdout);
+    launcher->terminate(kStopGrace);
+    ASSERT_LT(start, kMaxStarts) << kMaxStarts
+                                 << " starts, none of which got every node ok (last awaited: " << awaited
+                                 << ")\n"
+                                 << out;
+  }
+  const std::string out = output(*launcher);
   ASSERT_TRUE(code.has_value()) << "the secure launch did not end by itself\n" << out;
   EXPECT_EQ(*code, 0) << out;
-  EXPECT_NE(out.find("START sent"), std::string::npos) << out;
   EXPECT_NE(out.find("REACHED"), std::string::npos) << out;
   const std::regex error_line(R"(targeting error: (\d+\.\d\d) mm)");
   std::smatch m;
   ASSERT_TRUE(std::regex_search(out, m, error_line)) << out;
   const double error_mm = std::stod(m[1]);
-  std::printf("secure over DDS: targeting error %.2f mm, launch %.1f s wall\n", error_mm, wall_s);
+  std::printf(
+      "secure over DDS: targeting error %.2f mm, launch %.1f s wall; start %d of at most %d, %.1f s in all\n",
+      error_mm, wall_s, start, kMaxStarts, seconds_since(test_start));
   EXPECT_LE(error_mm, 2.0) << out;
-  EXPECT_EQ(out.find("Security plugin"), std::string::npos) << "a participant failed its security plugins\n" << out;
+  EXPECT_EQ(out.find("Security plugin"), std::string::npos) << "a participant failed its security plugins\n"
+                                                            << out;
   // The recorder's own participant is secure too: it recorded the run.
   ASSERT_TRUE(fs::exists(dir / "run" / "recording.mcap"));
   EXPECT_GT(fs::file_size(dir / "run" / "recording.mcap"), 10000u);
