@@ -304,17 +304,18 @@ inline void TargetTracker::lateral_window(int u, int v, int cols, int& sum, int&
 }
 
 // The target's interior seen through the needle mask's lateral mean: its 99th percentile inside
-// 0.9 r, plus needle_margin, is the level above which a sample is taken for the needle's echo.
-// Measured on the initialising frame (the needle is not beside the target yet).
-void TargetTracker::measure_needle_level(const cv::Mat& image, const ImageGeometry& g, const Eigen::Vector2d& c_px,
-                                         double r) {
-  needle_level_ = 0.0;
-  if (config_.needle_margin < 0.0) return;
+// 0.9 r, plus needle_margin, is the level above which a sample is taken for the needle's echo
+// (0: mask off or too small a circle). Measured on the initialising frame (the needle is not
+// beside the target yet); a re-detection raises it to the level of the circle it found, never
+// lowers it (track(), detect()).
+double TargetTracker::needle_level_at(const cv::Mat& image, const ImageGeometry& g, const Eigen::Vector2d& c_px,
+                                      double r) {
+  if (config_.needle_margin < 0.0) return 0.0;
   const double ru = 0.9 * r / g.spacing_u, rv = 0.9 * r / g.spacing_v;
   const cv::Rect box = cv::Rect(static_cast<int>(std::floor(c_px.x() - ru)), static_cast<int>(std::floor(c_px.y() - rv)),
                                 static_cast<int>(2 * ru) + 3, static_cast<int>(2 * rv) + 3) &
                        cv::Rect(0, 0, image.cols, image.rows);
-  if (box.area() <= 0) return;
+  if (box.area() <= 0) return 0.0;
   lateral_sums(image, box, g);
   interior_.clear();
   for (int v = box.y; v < box.y + box.height; ++v)
@@ -325,10 +326,10 @@ void TargetTracker::measure_needle_level(const cv::Mat& image, const ImageGeomet
       lateral_window(u, v, image.cols, sum, count);
       interior_.push_back(static_cast<float>(sum) / static_cast<float>(count));
     }
-  if (interior_.size() < 8) return;
+  if (interior_.size() < 8) return 0.0;
   const auto k = static_cast<std::ptrdiff_t>(interior_.size() * 99 / 100);
   std::nth_element(interior_.begin(), interior_.begin() + k, interior_.end());
-  needle_level_ = interior_[static_cast<std::size_t>(k)] + config_.needle_margin;
+  return interior_[static_cast<std::size_t>(k)] + config_.needle_margin;
 }
 
 void TargetTracker::fill_position(const ImageGeometry& g) {
@@ -381,19 +382,22 @@ std::optional<Circle> TargetTracker::detect(const cv::Mat& image, const ImageGeo
   Eigen::Vector2d c(2.0 * best_loc.x + 0.5, 2.0 * best_loc.y + 0.5);
   double r = best_r;
   double confidence = 0.0, median_step = 0.0;
-  const double saved_reference = reference_step_;
+  const double saved_reference = reference_step_, saved_level = needle_level_;
   reference_step_ = 0.0;  // judge the detection by edge support alone
+  // The needle mask's level from the initialisation may lie below this blob's interior (a
+  // hand-given circle on speckle, a brighter section of the target now): it would then mask the
+  // blob's own rays and no detection could ever succeed. Never below the blob's interior here.
+  needle_level_ = std::max(needle_level_, needle_level_at(image, g, c, r));
   CircleFit fit;
   for (int it = 0; it < 3; ++it) {
     fit = star(image, g, c, r, /*use_prior=*/false, confidence, median_step);
-    if (!fit.ok || fit.radius < config_.radius_min || fit.radius > config_.radius_max) {
-      reference_step_ = saved_reference;
-      return std::nullopt;
-    }
+    if (!fit.ok || fit.radius < config_.radius_min || fit.radius > config_.radius_max) break;
     c = g.plane_to_pixel(fit.center);
     r = fit.radius;
   }
   reference_step_ = saved_reference;
+  needle_level_ = saved_level;
+  if (!fit.ok || fit.radius < config_.radius_min || fit.radius > config_.radius_max) return std::nullopt;
   if (confidence < config_.confidence_min) return std::nullopt;
   return Circle{c, r / g.spacing_u};
 }
@@ -440,9 +444,11 @@ const TrackResult& TargetTracker::track(const cv::Mat& image, const ImageGeometr
     pending_.reset();
     initialised_ = true;
     first = true;
+    last_good_radius_ = radius_;  // the re-detection's reference until a confident frame
     below_ = 0;
     lost_ = false;
     reference_step_ = 0.0;
+    needle_level_ = 0.0;
     template_.release();
   }
 
@@ -450,6 +456,7 @@ const TrackResult& TargetTracker::track(const cv::Mat& image, const ImageGeometr
   double r = radius_;
   double ncc = 1.0;
   bool measured_ncc = false;
+  const double needle_level_before = needle_level_;
   if (lost_) {
     const auto found = detect(image, g);
     const bool plausible = found && std::abs(found->radius_px * g.spacing_u - last_good_radius_) <= 0.4 * last_good_radius_;
@@ -466,6 +473,9 @@ const TrackResult& TargetTracker::track(const cv::Mat& image, const ImageGeometr
     }
     c = found->center_px;
     r = found->radius_px * g.spacing_u;
+    // As in detect(): the mask's level is not below the re-detected target's interior; kept if
+    // this frame re-acquires the target (below), otherwise restored.
+    needle_level_ = std::max(needle_level_, needle_level_at(image, g, c, r));
   } else if (!first) {
     measured_ncc = match_template(image, c, ncc);
     if (!measured_ncc) {
@@ -484,7 +494,7 @@ const TrackResult& TargetTracker::track(const cv::Mat& image, const ImageGeometr
     fit = star(image, g, c, r, /*use_prior=*/false, confidence, median_step);
     if (fit.ok && median_step > 0.0) {
       reference_step_ = median_step;
-      measure_needle_level(image, g, g.plane_to_pixel(fit.center), fit.radius);
+      needle_level_ = needle_level_at(image, g, g.plane_to_pixel(fit.center), fit.radius);
       fit = star(image, g, c, r, /*use_prior=*/false, confidence, median_step);
     }
   }
@@ -518,6 +528,7 @@ const TrackResult& TargetTracker::track(const cv::Mat& image, const ImageGeometr
     return result_;
   }
 
+  if (lost_) needle_level_ = needle_level_before;  // the re-detection did not re-acquire it
   ++below_;
   result_.frames_below_threshold = below_;
   bool measured = false;

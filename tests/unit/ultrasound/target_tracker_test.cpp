@@ -310,6 +310,79 @@ TEST(TargetTrackerAccuracy, LostWithin3FramesAfterTheTargetLeavesAndNeverAGuess)
   std::printf("target fully out at frame %d, valid=false from frame %d\n", first_out, first_invalid);
 }
 
+// console_sim_test under load (issue h28): the launch file's hand-given circle is the target's
+// rest position, but the first frame the tracker got came 3 s into the breathing, the target
+// (18, −9) px from that circle. The tracker followed speckle, was lost on its 7th frame and never
+// re-detected the target, though detect() finds it in every frame: the needle mask's level, the
+// interior of the first circle (speckle) + needle_margin, lay below the real target's interior, so
+// the mask covered the target's own rays in every re-detection. Here the same mechanism with the
+// given circle on speckle (−45, −30) px from the target, the phantom breathing. (At (−18, +9) px
+// this scene's first frame fits a ring around the target instead: README, Known limitations.)
+TEST(TargetTrackerAccuracy, ReacquiresTheTargetAfterAHandGivenCircleBesideIt) {
+  Rig rig;
+  const ImageGeometry& g = rig.sim_cfg.geometry;
+  BModeSimulator sim(rig.sim_cfg);
+  TargetTracker tracker(rig.trk_cfg);
+  Circle given = rig.truth_circle(0.0);
+  given.center_px += Eigen::Vector2d(-45.0, -30.0);
+  tracker.initialise(given);
+  std::mt19937_64 rng(21);
+  cv::Mat image;
+  int first_lost = -1, reacquired = -1, wrong_after = 0, invalid_after = 0;
+  const int n_frames = 46;  // one breathing period
+  for (int k = 0; k < n_frames; ++k) {
+    const double t = k * kFramePeriod;
+    sim.render(rig.c.scene(t), rng, image);
+    const TrackResult& r = tracker.track(image, g);
+    if (first_lost < 0 && r.status == TrackStatus::lost) first_lost = k;
+    const bool on_target = r.valid && (r.p_probe - rig.c.p_probe_true(t)).norm() <= 1e-3;
+    if (reacquired < 0 && first_lost >= 0 && on_target) reacquired = k;
+    if (reacquired >= 0) {
+      wrong_after += r.valid && !on_target;
+      invalid_after += !r.valid;
+    }
+  }
+  ASSERT_GE(first_lost, 0) << "the tracker never noticed it was on speckle";
+  ASSERT_GE(reacquired, 0) << "lost at frame " << first_lost << " and never re-acquired";
+  EXPECT_LE(reacquired, first_lost + 3) << "lost at frame " << first_lost;
+  EXPECT_EQ(wrong_after, 0);
+  EXPECT_LE(invalid_after, 2);
+  std::printf("lost at frame %d, re-acquired at frame %d, then %d invalid of %d\n", first_lost, reacquired,
+              invalid_after, n_frames - reacquired);
+}
+
+// No confident frame before the loss (the probe not yet on the phantom: black frames): the
+// re-detection's radius reference is then the given circle's (it was 0, which no detection
+// could match).
+TEST(TargetTrackerAccuracy, ReacquiresTheTargetAfterBlackFramesAtStart) {
+  Rig rig;
+  const ImageGeometry& g = rig.sim_cfg.geometry;
+  BModeSimulator sim(rig.sim_cfg);
+  TargetTracker tracker(rig.trk_cfg);
+  tracker.initialise(rig.truth_circle(0.0));
+  std::mt19937_64 rng(22);
+  cv::Mat image;
+  const cv::Mat black(g.height, g.width, CV_8UC1, cv::Scalar(0));
+  const int n_black = 5;
+  int reacquired = -1;
+  for (int k = 0; k < n_black + 10; ++k) {
+    const double t = k * kFramePeriod;
+    if (k >= n_black) sim.render(rig.c.scene(t), rng, image);
+    const TrackResult& r = tracker.track(k < n_black ? black : image, g);
+    if (k < n_black) {
+      EXPECT_FALSE(r.valid) << "frame " << k;
+      if (k >= rig.trk_cfg.lost_after - 1) {
+        EXPECT_EQ(r.status, TrackStatus::lost) << "frame " << k;
+      }
+    } else if (reacquired < 0 && r.valid) {
+      reacquired = k;
+      EXPECT_LE((r.p_probe - rig.c.p_probe_true(t)).norm(), 1e-3) << "frame " << k;
+    }
+  }
+  ASSERT_GE(reacquired, 0) << "never re-acquired after the black frames";
+  EXPECT_LE(reacquired, n_black + 2);
+}
+
 TEST(TargetTracker, BadFramesAreRejectedAndLeaveTheStateUnchanged) {
   Rig rig;
   BModeSimulator sim(rig.sim_cfg);

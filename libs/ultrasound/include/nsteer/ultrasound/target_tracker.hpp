@@ -30,9 +30,12 @@
 // confidence_min (or an implausible radius, or NCC below ncc_min) counts as low; after
 // lost_after low frames in a row the tracker is lost: valid = false and no position is
 // reported. While lost it tries to re-detect the target (detect(), radius within ±40 % of the
-// last good one) and resumes when that succeeds with enough confidence. A low frame reports its
-// circle (valid, with its confidence) only while it is a measurement: plausible radius, ≥ 3/4 of
-// the rays inside the image, confidence ≥ confidence_min / 2; otherwise valid = false.
+// last good one, or of the initial circle before any good frame) and resumes when that succeeds
+// with enough confidence; the needle mask's level is then at least the re-detected target's
+// interior + needle_margin (a level from a wrong initial circle would mask the target itself).
+// A low frame reports its circle (valid, with its confidence) only while it is a measurement:
+// plausible radius, ≥ 3/4 of the rays inside the image, confidence ≥ confidence_min / 2;
+// otherwise valid = false.
 // A frame that fails validation (empty, wrong type or size, bad geometry) is rejected and the
 // state is left unchanged.
 // Hot path: track() allocates nothing after the first frame of a given template size.
@@ -181,7 +184,7 @@ class TargetTracker {
   double needle_level_ = 0.0;         // grey, lateral mean above which a sample is the needle (0: none yet)
   void lateral_sums(const cv::Mat& image, const cv::Rect& roi, const ImageGeometry& g);
   void lateral_window(int u, int v, int cols, int& sum, int& count) const;
-  void measure_needle_level(const cv::Mat& image, const ImageGeometry& g, const Eigen::Vector2d& c_px, double r);
+  double needle_level_at(const cv::Mat& image, const ImageGeometry& g, const Eigen::Vector2d& c_px, double r);
   int search_margin_px_ = 10;
   cv::Mat template_;                 // CV_8UC1
   detail::NccMatcher matcher_;       // NCC of template_ (TM_CCOEFF_NORMED)
