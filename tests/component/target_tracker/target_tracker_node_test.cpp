@@ -310,9 +310,9 @@ std::size_t events_heap(const std::vector<runtime::EventRecord>& events) {
 // after 3) and re-detects it, cycle after cycle. After two warm-up cycles the heap in use, less
 // what the executor's kept events take (2 a cycle), must not grow with the cycles.
 TEST(TargetTrackerNode, HeapDoesNotGrowOverLostAndReacquiredCycles) {
-  // OpenCV single-threaded here: a TBB worker's first share of a parallel filter allocates its
-  // thread-local storage (3,280 B) whenever the scheduler first gives it one — before the
-  // baseline, during the cycles or never, varying from run to run of the same frames — which
+  // OpenCV single-threaded here: with its TBB worker, 3,280 B are allocated once at a time that
+  // varies from run to run of the same frames (before the baseline, during the cycles or never;
+  // presumably the worker's thread-local storage at its first share of a parallel filter), which
   // failed the bound below in 2 of 6 runs before issue h28 and 3 of 16 after it.
   struct OpenCvThreads {
     int before = cv::getNumThreads();
@@ -369,9 +369,9 @@ TEST(TargetTrackerNode, HeapDoesNotGrowOverLostAndReacquiredCycles) {
   EXPECT_EQ(published, 46L * (kWarmUp + kCycles));
   EXPECT_GE(valid, 35L * (kWarmUp + kCycles));
   // What stays is the executor's and allocator's bookkeeping: 0.5–0.8 kB (1.0–1.6 kB with this
-  // test run alone), up and down by ~0.1–0.3 kB between cycles. The soak's 1.7 MB over ~5,400 frames and 10 losses would be
-  // ~230 kB here (320 B a frame) or ~2.7 MB (170 kB a loss); a leaked malloc chunk (≥ 32 B) a
-  // frame, 23.5 kB.
+  // test run alone), up and down by ~0.1–0.3 kB between cycles. The soak's 1.7 MB over ~5,400
+  // frames and 10 losses would be ~230 kB here (320 B a frame) or ~2.7 MB (170 kB a loss); a
+  // leaked malloc chunk (≥ 32 B) a frame, 23.5 kB.
   for (const long g : growth) EXPECT_LT(g, 4096) << trace;
 }
 
