@@ -444,7 +444,7 @@ const TrackResult& TargetTracker::track(const cv::Mat& image, const ImageGeometr
     pending_.reset();
     initialised_ = true;
     first = true;
-    last_good_radius_ = radius_;  // the re-detection's reference until a confident frame
+    initial_radius_ = radius_;
     below_ = 0;
     lost_ = false;
     reference_step_ = 0.0;
@@ -459,7 +459,12 @@ const TrackResult& TargetTracker::track(const cv::Mat& image, const ImageGeometr
   const double needle_level_before = needle_level_;
   if (lost_) {
     const auto found = detect(image, g);
-    const bool plausible = found && std::abs(found->radius_px * g.spacing_u - last_good_radius_) <= 0.4 * last_good_radius_;
+    // Within ±40 % of the last good radius or of the initial one: tracking that followed speckle
+    // can leave a last good radius far from the target's (issue h28: 8.0 px against 12.4).
+    const auto near = [&](double reference) {
+      return std::abs(found->radius_px * g.spacing_u - reference) <= 0.4 * reference;
+    };
+    const bool plausible = found && (near(last_good_radius_) || near(initial_radius_));
     if (!plausible) {
       result_.status = TrackStatus::lost;
       result_.valid = false;

@@ -351,9 +351,8 @@ TEST(TargetTrackerAccuracy, ReacquiresTheTargetAfterAHandGivenCircleBesideIt) {
               invalid_after, n_frames - reacquired);
 }
 
-// No confident frame before the loss (the probe not yet on the phantom: black frames): the
-// re-detection's radius reference is then the given circle's (it was 0, which no detection
-// could match).
+// No confident frame before the loss (the probe not yet on the phantom: black frames): the last
+// good radius is then 0, which no detection matches; the given circle's radius is the reference.
 TEST(TargetTrackerAccuracy, ReacquiresTheTargetAfterBlackFramesAtStart) {
   Rig rig;
   const ImageGeometry& g = rig.sim_cfg.geometry;
@@ -381,6 +380,45 @@ TEST(TargetTrackerAccuracy, ReacquiresTheTargetAfterBlackFramesAtStart) {
   }
   ASSERT_GE(reacquired, 0) << "never re-acquired after the black frames";
   EXPECT_LE(reacquired, n_black + 2);
+}
+
+// A last good radius far from the target's: in a later console_sim_test failure (same cause as
+// above) the tracker followed speckle that shrank its circle 12 → 8.0 px before it was lost;
+// detect() then found the target (12.4 px) in every frame, outside ±40 % of 8.0 px. The
+// re-detection also takes a radius within ±40 % of the initial circle's. Here the tracker first
+// follows a smaller disc (1.6 mm, as the speckle it followed), then black frames, then the
+// target (3 mm) appears; the given circle said 2.5 mm.
+TEST(TargetTrackerAccuracy, ReacquiresATargetUnlikeTheLastGoodRadiusNearTheInitialOne) {
+  Rig rig;
+  const ImageGeometry& g = rig.sim_cfg.geometry;
+  BModeSimulator sim(rig.sim_cfg);
+  TargetTracker tracker(rig.trk_cfg);
+  Circle given = rig.truth_circle(0.0);
+  given.radius_px = 2.5e-3 / g.spacing_u;
+  tracker.initialise(given);
+  std::mt19937_64 rng(23);
+  cv::Mat image;
+  const cv::Mat black(g.height, g.width, CV_8UC1, cv::Scalar(0));
+  const int n_small = 8, n_black = 4, n_frames = 24;
+  int small_tracked = 0, reacquired = -1;
+  for (int k = 0; k < n_frames; ++k) {
+    const double t = k * kFramePeriod;
+    Scene scene = rig.c.scene(t);
+    if (k < n_small) scene.target_radius = 1.6e-3;
+    if (k < n_small || k >= n_small + n_black) sim.render(scene, rng, image);
+    const bool dark = k >= n_small && k < n_small + n_black;
+    const TrackResult& r = tracker.track(dark ? black : image, g);
+    if (k < n_small) {
+      small_tracked += r.status == TrackStatus::tracked && std::abs(r.radius - 1.6e-3) < 0.4e-3;
+    } else if (k >= n_small + n_black && reacquired < 0 && r.valid) {
+      reacquired = k;
+      EXPECT_LE((r.p_probe - rig.c.p_probe_true(t)).norm(), 1e-3) << "frame " << k;
+      EXPECT_NEAR(r.radius, rig.c.radius, 0.5e-3) << "frame " << k;
+    }
+  }
+  ASSERT_GE(small_tracked, n_small / 2) << "the small disc must set the last good radius";
+  ASSERT_GE(reacquired, 0) << "never re-acquired";
+  EXPECT_LE(reacquired, n_small + n_black + 2);
 }
 
 TEST(TargetTracker, BadFramesAreRejectedAndLeaveTheStateUnchanged) {

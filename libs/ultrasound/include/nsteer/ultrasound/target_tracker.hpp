@@ -30,7 +30,7 @@
 // confidence_min (or an implausible radius, or NCC below ncc_min) counts as low; after
 // lost_after low frames in a row the tracker is lost: valid = false and no position is
 // reported. While lost it tries to re-detect the target (detect(), radius within ±40 % of the
-// last good one, or of the initial circle before any good frame) and resumes when that succeeds
+// last good one or of the initial circle's) and resumes when that succeeds
 // with enough confidence; the needle mask's level is then at least the re-detected target's
 // interior + needle_margin (a level from a wrong initial circle would mask the target itself).
 // A low frame reports its circle (valid, with its confidence) only while it is a measurement:
@@ -177,6 +177,7 @@ class TargetTracker {
   Eigen::Vector2d center_px_ = Eigen::Vector2d::Zero();
   double radius_ = 0.0;              // m
   double last_good_radius_ = 0.0;    // m
+  double initial_radius_ = 0.0;      // m, the given or first detected circle's
   double reference_step_ = 0.0;      // grey levels
   int below_ = 0;
   int rays_inside_ = 0;               // rays of the last star() whose band lies inside the image
