@@ -63,12 +63,14 @@ processes:
   - name: tracker
     host: laptop
     nodes:
-      # The operator marks the target in the first image: its pixel at rest (the probe looks down
-      # from 35 mm above it: probe (0, 0, 35 mm) -> (u, v) = (128, 108) with us_imager's default
-      # geometry), radius 3 mm = 12 px.
+      # The tracker finds the target in the first frame it gets (init: detect). A click given
+      # beforehand (init: config, center_px [128, 108] = the target's pixel at rest) is right
+      # only if that frame shows the phantom at rest, and the breathing starts with the launch:
+      # on a loaded machine the first frame came 2-3 s in, 20-50 px from the click, and the
+      # tracker followed speckle (libs/ultrasound README, Known limitations).
       - name: target_tracker
         component: target_tracker
-        params: {init: config, center_px: [128.0, 108.0], radius_px: 12.0}
+        params: {init: detect}
   # --- estimation and control ---
   - name: estimator
     host: laptop

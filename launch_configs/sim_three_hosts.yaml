@@ -71,10 +71,10 @@ processes:
   - name: tracker
     host: us_pc
     nodes:
-      # The operator's click on the target in the first image (see sim_gelatin.yaml).
+      # The tracker finds the target in the first frame (see sim_gelatin.yaml).
       - name: target_tracker
         component: target_tracker
-        params: {init: config, center_px: [128.0, 108.0], radius_px: 12.0}
+        params: {init: detect}
   # --- estimation and control ---
   - name: estimator
     host: cell_pc
