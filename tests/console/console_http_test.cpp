@@ -54,6 +54,19 @@ struct Rig {
     auto r = client->Post("/api/command", h, body, type.c_str());
     return r ? r->status : -1;
   }
+  // Two 64x48 grey frames (seq 0 and 1) on imaging/us_image, taken by the console.
+  void publish_two_frames() {
+    auto& imager = sim.make_context({"imager", "test", "", "test"});
+    auto out = imager.writer<nsteer::imaging::UsImage>("imaging/us_image", runtime::Qos::image);
+    nsteer::imaging::UsImage m;
+    m.width(64);
+    m.height(48);
+    m.encoding(nsteer::imaging::PixelEncoding::ENCODING_MONO8);
+    m.data(std::vector<std::uint8_t>(64 * 48, 128));
+    out.write(m);
+    out.write(m);
+    sim.run_for(100 * kMs);
+  }
   int get(const std::string& path) {
     auto r = client->Get(path.c_str());
     return r ? r->status : -1;
@@ -180,16 +193,7 @@ TEST(ConsoleHttp, PageCarriesItsStylesheetAndTheNewestFrame) {
   EXPECT_EQ(state->get_header_value("Content-Security-Policy").find("nonce"), std::string::npos)
       << "other responses allow no inline stylesheet";
 
-  auto& probe = rig.sim.make_context({"imager", "test", "", "test"});
-  auto out = probe.writer<nsteer::imaging::UsImage>("imaging/us_image", runtime::Qos::image);
-  nsteer::imaging::UsImage m;
-  m.width(64);
-  m.height(48);
-  m.encoding(nsteer::imaging::PixelEncoding::ENCODING_MONO8);
-  m.data(std::vector<std::uint8_t>(64 * 48, 128));
-  out.write(m);
-  out.write(m);
-  rig.sim.run_for(100 * kMs);
+  rig.publish_two_frames();
   auto after = rig.client->Get("/");
   ASSERT_TRUE(after);
   ASSERT_EQ(after->status, 200);
@@ -225,16 +229,7 @@ TEST(ConsoleHttp, WebRootPageWithAnUnknownPlaceholderIsA500NamingIt) {
 
 TEST(ConsoleHttp, ImageIsServedAsJpegOfTheLatestFrame) {
   Rig rig(ConsoleNode::Params{});
-  auto& probe = rig.sim.make_context({"imager", "test", "", "test"});
-  auto out = probe.writer<nsteer::imaging::UsImage>("imaging/us_image", runtime::Qos::image);
-  nsteer::imaging::UsImage m;
-  m.width(64);
-  m.height(48);
-  m.encoding(nsteer::imaging::PixelEncoding::ENCODING_MONO8);
-  m.data(std::vector<std::uint8_t>(64 * 48, 128));
-  out.write(m);
-  out.write(m);
-  rig.sim.run_for(100 * kMs);
+  rig.publish_two_frames();
   auto r = rig.client->Get("/api/image");
   ASSERT_TRUE(r);
   EXPECT_EQ(r->status, 200);
