@@ -184,6 +184,17 @@ void UsImagerNode::acquire_sim() {
     return;
   }
   const nsteer::sim::SimTruth& t = *truth_;
+  // One frame per scene: a truth no newer than the last frame's would be a second frame with
+  // the same acquisition time (sim_world's samples not reaching this process, or its timer
+  // catching up after it got no CPU: 9 frames stamped alike in a loaded run).
+  if (last_scene_stamp_ && t.stamp() <= *last_scene_stamp_) {
+    if (skipped_stale_truth_++ % 100 == 0) {
+      ctx_.event(runtime::Severity::warn, "sim/truth has not advanced since the last frame (stamp " +
+                                              std::to_string(t.stamp()) + " ns): frame skipped (" +
+                                              std::to_string(skipped_stale_truth_) + " so far)");
+    }
+    return;
+  }
   if (!msgs::is_finite(t.X_0_probe()) || !msgs::is_finite(t.p_0_target()) || !msgs::is_finite(t.p_0_phantom()) ||
       !std::isfinite(t.target_radius())) {
     ctx_.event(runtime::Severity::warn, "sim/truth is not finite: frame skipped");
@@ -201,6 +212,7 @@ void UsImagerNode::acquire_sim() {
   const Eigen::Isometry3d X_0_probe = params_.X_0_probe ? *params_.X_0_probe : scene.X_0_probe;
   // The scene is the truth at its stamp: that is the acquisition time.
   pending_.push_back({ctx_.now() + runtime::from_seconds(params_.latency), to_msg(image, params_.geometry, X_0_probe, t.stamp())});
+  last_scene_stamp_ = t.stamp();
 }
 
 void UsImagerNode::flush() {

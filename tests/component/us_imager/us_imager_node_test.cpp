@@ -126,6 +126,36 @@ TEST(UsImagerSim, WarnsOnceWithoutTruthAndUsesTheRegisteredPose) {
   EXPECT_EQ(msgs::to_eigen(got[0].X_0_probe().p()), Eigen::Vector3d(1, 2, 3));
 }
 
+// One frame per scene: while sim/truth does not advance, the acquisitions are skipped (a warn
+// event, then one per 100), and the next truth gives the next frame with its own stamp.
+TEST(UsImagerSim, ATruthThatDoesNotAdvanceGivesOneFrameNotOnePerPeriod) {
+  runtime::SimExecutor exec({.seed = 1, .codecs = &msgs::codecs()});
+  auto& ctx = exec.make_context({"imager", "us_imager", "sim", "sim"});
+  UsImagerNode node(ctx, params("{latency_s: 0.0}", "sim"));
+  auto& world = exec.make_context({"world", "test", "", "sim"});
+  auto truth_out = world.writer<nsteer::sim::SimTruth>("sim/truth", Qos::state);
+  std::vector<imaging::UsImage> got;
+  world.subscribe<imaging::UsImage>("imaging/us_image", Qos::image, [&](const imaging::UsImage& m) { got.push_back(m); });
+  nsteer::sim::SimTruth t;
+  t.X_0_probe(msgs::to_msg(probe_pose()));
+  t.target_radius(3e-3);
+  t.stamp(runtime::from_seconds(0.05));
+  exec.run_until(runtime::from_seconds(0.05));
+  truth_out.write(t);
+  exec.run_until(runtime::from_seconds(1.0));  // 9 acquisition periods, one truth
+  ASSERT_EQ(got.size(), 1u);
+  EXPECT_EQ(got[0].stamp(), runtime::from_seconds(0.05));
+  EXPECT_EQ(node.frames_skipped_stale_truth(), 8u);
+  int warnings = 0;
+  for (const auto& e : exec.events()) warnings += e.text.find("sim/truth has not advanced") != std::string::npos ? 1 : 0;
+  EXPECT_EQ(warnings, 1);
+  t.stamp(runtime::from_seconds(1.0));
+  truth_out.write(t);
+  exec.run_until(runtime::from_seconds(1.2));
+  ASSERT_EQ(got.size(), 2u);
+  EXPECT_EQ(got[1].stamp(), runtime::from_seconds(1.0));
+}
+
 void write_sequence(const fs::path& dir, int n, std::vector<cv::Mat>& images) {
   std::ofstream csv(dir / "frames.csv");
   csv << "stamp_ns,file,px,py,pz,qw,qx,qy,qz\n";

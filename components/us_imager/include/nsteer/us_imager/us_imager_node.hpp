@@ -86,6 +86,8 @@ class UsImagerNode : public runtime::Node {
   void on_start() override;
 
   std::uint64_t frames_published() const { return published_; }
+  // sim: acquisitions skipped because sim/truth had not advanced since the last frame.
+  std::uint64_t frames_skipped_stale_truth() const { return skipped_stale_truth_; }
   // openigtlink: messages dropped (CRC, undecodable, lost framing, refused format, geometry or
   // stamp) and IMAGE messages of other devices ignored.
   std::uint64_t igtl_dropped() const;
@@ -115,6 +117,8 @@ class UsImagerNode : public runtime::Node {
   std::optional<nsteer::sim::SimTruth> truth_;
   std::mt19937_64 rng_;
   bool warned_no_truth_ = false;
+  std::optional<runtime::Nanos> last_scene_stamp_;  // the truth stamp of the last frame acquired
+  std::uint64_t skipped_stale_truth_ = 0;
   // image_sequence
   std::vector<SequenceFrame> frames_;
   std::size_t next_ = 0;
