@@ -306,8 +306,11 @@ inline void TargetTracker::lateral_window(int u, int v, int cols, int& sum, int&
 // The target's interior seen through the needle mask's lateral mean: its 99th percentile inside
 // 0.9 r, plus needle_margin, is the level above which a sample is taken for the needle's echo
 // (0: mask off or too small a circle). Measured on the initialising frame (the needle is not
-// beside the target yet); a re-detection raises it to the level of the circle it found, never
-// lowers it (track(), detect()).
+// beside the target yet) and kept for the run. A re-detection raising it to the found circle's
+// own level (h28, to re-acquire after an initial circle on speckle) was taken back: with the
+// needle inside the re-detected circle, as mid-insertion, the level became the needle's and the
+// mask stayed off for the rest of the run (10-minute DDS soak: after one such re-acquisition 8
+// of the next 8 insertions missed; README, Known limitations).
 double TargetTracker::needle_level_at(const cv::Mat& image, const ImageGeometry& g, const Eigen::Vector2d& c_px,
                                       double r) {
   if (config_.needle_margin < 0.0) return 0.0;
@@ -382,12 +385,8 @@ std::optional<Circle> TargetTracker::detect(const cv::Mat& image, const ImageGeo
   Eigen::Vector2d c(2.0 * best_loc.x + 0.5, 2.0 * best_loc.y + 0.5);
   double r = best_r;
   double confidence = 0.0, median_step = 0.0;
-  const double saved_reference = reference_step_, saved_level = needle_level_;
+  const double saved_reference = reference_step_;
   reference_step_ = 0.0;  // judge the detection by edge support alone
-  // The needle mask's level from the initialisation may lie below this blob's interior (a
-  // hand-given circle on speckle, a brighter section of the target now): it would then mask the
-  // blob's own rays and no detection could ever succeed. Never below the blob's interior here.
-  needle_level_ = std::max(needle_level_, needle_level_at(image, g, c, r));
   CircleFit fit;
   for (int it = 0; it < 3; ++it) {
     fit = star(image, g, c, r, /*use_prior=*/false, confidence, median_step);
@@ -396,7 +395,6 @@ std::optional<Circle> TargetTracker::detect(const cv::Mat& image, const ImageGeo
     r = fit.radius;
   }
   reference_step_ = saved_reference;
-  needle_level_ = saved_level;
   if (!fit.ok || fit.radius < config_.radius_min || fit.radius > config_.radius_max) return std::nullopt;
   if (confidence < config_.confidence_min) return std::nullopt;
   return Circle{c, r / g.spacing_u};
@@ -456,7 +454,6 @@ const TrackResult& TargetTracker::track(const cv::Mat& image, const ImageGeometr
   double r = radius_;
   double ncc = 1.0;
   bool measured_ncc = false;
-  const double needle_level_before = needle_level_;
   if (lost_) {
     const auto found = detect(image, g);
     // Within ±40 % of the last good radius or of the initial one: tracking that followed speckle
@@ -478,9 +475,6 @@ const TrackResult& TargetTracker::track(const cv::Mat& image, const ImageGeometr
     }
     c = found->center_px;
     r = found->radius_px * g.spacing_u;
-    // As in detect(): the mask's level is not below the re-detected target's interior; kept if
-    // this frame re-acquires the target (below), otherwise restored.
-    needle_level_ = std::max(needle_level_, needle_level_at(image, g, c, r));
   } else if (!first) {
     measured_ncc = match_template(image, c, ncc);
     if (!measured_ncc) {
@@ -533,7 +527,6 @@ const TrackResult& TargetTracker::track(const cv::Mat& image, const ImageGeometr
     return result_;
   }
 
-  if (lost_) needle_level_ = needle_level_before;  // the re-detection did not re-acquire it
   ++below_;
   result_.frames_below_threshold = below_;
   bool measured = false;

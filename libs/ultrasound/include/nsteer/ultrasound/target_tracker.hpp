@@ -31,8 +31,7 @@
 // lost_after low frames in a row the tracker is lost: valid = false and no position is
 // reported. While lost it tries to re-detect the target (detect(), radius within ±40 % of the
 // last good one or of the initial circle's) and resumes when that succeeds
-// with enough confidence; the needle mask's level is then at least the re-detected target's
-// interior + needle_margin (a level from a wrong initial circle would mask the target itself).
+// with enough confidence.
 // A low frame reports its circle (valid, with its confidence) only while it is a measurement:
 // plausible radius, ≥ 3/4 of the rays inside the image, confidence ≥ confidence_min / 2;
 // otherwise valid = false.
