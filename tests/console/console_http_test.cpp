@@ -136,10 +136,10 @@ std::string decode_base64(const std::string& text) {
   return out;
 }
 
-TEST(ConsolePage, FillTemplateReplacesEveryPlaceholderAndNamesAMissingOne) {
+TEST(ConsolePage, FillTemplateReplacesEveryFieldAndNamesAMissingOne) {
   EXPECT_EQ(fill_template("a {{x}} b {{y}}{{x}}", {{"x", "1"}, {"y", "{{x}}"}}), "a 1 b {{x}}1")
       << "values are not scanned again";
-  EXPECT_EQ(fill_template("no placeholders { } }}", {}), "no placeholders { } }}");
+  EXPECT_EQ(fill_template("no fields { } }}", {}), "no fields { } }}");
   try {
     fill_template("<p>{{known}} {{unknown}}</p>", {{"known", "k"}});
     ADD_FAILURE() << "no error";
@@ -163,7 +163,7 @@ TEST(ConsolePage, Base64IsRfc4648AndNoncesDiffer) {
 }
 
 // GET / is the page filled in: the stylesheet inline under a nonce that this response's policy
-// (its only one) names, no placeholder left; before the first frame the <img> asks /api/image,
+// (its only one) names, no field left; before the first frame the <img> asks /api/image,
 // after it the newest frame is inline with its seq.
 TEST(ConsoleHttp, PageCarriesItsStylesheetAndTheNewestFrame) {
   Rig rig(ConsoleNode::Params{});
@@ -204,8 +204,8 @@ TEST(ConsoleHttp, PageCarriesItsStylesheetAndTheNewestFrame) {
   EXPECT_NE(after->body.find("data-seq=\"" + image->get_header_value("X-Image-Seq") + "\""), std::string::npos);
 }
 
-// A web_root page with a placeholder this server does not fill: 500 naming it, and serving goes on.
-TEST(ConsoleHttp, WebRootPageWithAnUnknownPlaceholderIsA500NamingIt) {
+// A web_root page with a field this server does not fill: 500 naming it, and serving goes on.
+TEST(ConsoleHttp, WebRootPageWithAnUnknownFieldIsA500NamingIt) {
   const auto dir = std::filesystem::temp_directory_path() / ("nsteer_console_web_root_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   std::ofstream(dir / "index.html") << "<p>{{no_such_value}}</p>";

@@ -5,7 +5,7 @@
 // the first frame waited for (stylesheet, image) cost it a round of main-thread tasks
 // (README.md, "The first live frame").
 //
-// Placeholders are {{name}}, filled from a map; a placeholder without a value is an error, so a
+// Fields are {{name}}, filled from a map; a field without a value is an error, so a
 // template and its server cannot drift apart silently.
 #pragma once
 
@@ -19,7 +19,7 @@ namespace nsteer::console {
 using PageValues = std::map<std::string, std::string, std::less<>>;
 
 // `html` with every {{name}} replaced by values[name] (the values are not scanned again).
-// Throws std::invalid_argument naming the first placeholder without a value, or an unclosed "{{".
+// Throws std::invalid_argument naming the first field without a value, or an unclosed "{{".
 std::string fill_template(std::string_view html, const PageValues& values);
 
 // RFC 4648 base64 with padding.
