@@ -59,12 +59,23 @@ struct TempDir {
   }
 };
 
+// The sim backend with `yaml` in a SimExecutor, and a "world" context that writes sim/truth.
+struct SimRig {
+  runtime::SimExecutor exec{{.seed = 1, .codecs = &msgs::codecs()}};
+  UsImagerNode node;
+  runtime::Context& world;
+  runtime::Writer<nsteer::sim::SimTruth> truth_out;
+  explicit SimRig(const std::string& yaml)
+      : node(exec.make_context({"imager", "us_imager", "sim", "sim"}), params(yaml, "sim")),
+        world(exec.make_context({"world", "test", "", "sim"})),
+        truth_out(world.writer<nsteer::sim::SimTruth>("sim/truth", Qos::state)) {}
+};
+
 TEST(UsImagerSim, FramesEvery110msPublished350msLaterStampedAtAcquisition) {
-  runtime::SimExecutor exec({.seed = 1, .codecs = &msgs::codecs()});
-  auto& ctx = exec.make_context({"imager", "us_imager", "sim", "sim"});
-  UsImagerNode node(ctx, params("{}", "sim"));
-  auto& world = exec.make_context({"world", "test", "", "sim"});
-  auto truth_out = world.writer<nsteer::sim::SimTruth>("sim/truth", Qos::state);
+  SimRig rig("{}");
+  auto& exec = rig.exec;
+  auto& world = rig.world;
+  auto& truth_out = rig.truth_out;
   const Eigen::Isometry3d X_0_probe = probe_pose();
   const Eigen::Vector3d p_probe_target(0.0, 2e-3, 40e-3);
   auto target_at = [&](runtime::Nanos t) {  // the phantom slides 10 mm/s along F0 x
@@ -129,11 +140,11 @@ TEST(UsImagerSim, WarnsOnceWithoutTruthAndUsesTheRegisteredPose) {
 // One frame per scene: while sim/truth does not advance, the acquisitions are skipped (a warn
 // event, then one per 100), and the next truth gives the next frame with its own stamp.
 TEST(UsImagerSim, ATruthThatDoesNotAdvanceGivesOneFrameNotOnePerPeriod) {
-  runtime::SimExecutor exec({.seed = 1, .codecs = &msgs::codecs()});
-  auto& ctx = exec.make_context({"imager", "us_imager", "sim", "sim"});
-  UsImagerNode node(ctx, params("{latency_s: 0.0}", "sim"));
-  auto& world = exec.make_context({"world", "test", "", "sim"});
-  auto truth_out = world.writer<nsteer::sim::SimTruth>("sim/truth", Qos::state);
+  SimRig rig("{latency_s: 0.0}");
+  auto& exec = rig.exec;
+  auto& world = rig.world;
+  auto& truth_out = rig.truth_out;
+  auto& node = rig.node;
   std::vector<imaging::UsImage> got;
   world.subscribe<imaging::UsImage>("imaging/us_image", Qos::image, [&](const imaging::UsImage& m) { got.push_back(m); });
   nsteer::sim::SimTruth t;
